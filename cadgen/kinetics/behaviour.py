@@ -44,7 +44,7 @@ import numpy as np
 
 from ..design import Design
 from .cost import CostConfig, design_lengths
-from .torques import joint_torques
+from .torques import flexor_path, joint_torques, torques_at
 
 PATH_POSES = 61
 BLOCKED_THETA1 = 9
@@ -103,11 +103,11 @@ def behaviour_margins(params, lengths, cfg: CostConfig, open_force_n: float = 0.
     ``arm_correction`` evaluates a built finger's flexor arms instead of the model's."""
     bp = behaviour_poses(cfg)
     ps = cfg.poses
-    kw = dict(mu=cfg.mu, entry=cfg.entry, open_theta=(ps.open_theta1, ps.open_theta2),
-              arm_correction=arm_correction)
     th1 = np.concatenate([bp.path_theta1, bp.env_theta1, bp.blocked_theta1])
     th2 = np.concatenate([bp.path_theta2, bp.env_theta2, bp.blocked_theta2])
-    tq = joint_torques(params, lengths, th1, th2, **kw)
+    # One flexor path for both friction regimes (closing +mu, releasing -mu).
+    flexor = flexor_path(params, lengths, th1, th2, entry=cfg.entry, open_theta=(ps.open_theta1, ps.open_theta2))
+    tq = torques_at(flexor, mu=cfg.mu, arm_correction=arm_correction)
     n_path, n_env = bp.path_theta1.size, bp.env_theta1.size
     path = slice(0, n_path)
     env = slice(n_path, n_path + n_env)
@@ -122,8 +122,7 @@ def behaviour_margins(params, lengths, cfg: CostConfig, open_force_n: float = 0.
                               _unit_margin(-o2[:, path], o1[:, path], o2[:, path])), axis=1),
             np.min(_unit_margin(-o2[:, env], o1[:, env], o2[:, env]), axis=1))
 
-    back = joint_torques(params, lengths, th1[:n_path + n_env], th2[:n_path + n_env],
-                         **{**kw, "mu": -cfg.mu})
+    back = torques_at(flexor.columns(slice(0, n_path + n_env)), mu=-cfg.mu, arm_correction=arm_correction)
     opens = open_margin(tq.passive1, tq.passive2)
     if open_force_n > 0:
         pad = np.zeros((back.fric1.shape[0], th1.size - n_path - n_env))

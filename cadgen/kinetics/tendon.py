@@ -50,8 +50,8 @@ def string_past_disc(ax, ay, bx, by, ox, oy, r) -> StringSegment:
     A point inside the disc is treated as lying on its rim (such designs are infeasible and are
     rejected before they are optimized; the clamp only keeps the arithmetic finite).
     """
-    ax, ay, bx, by, ox, oy, r = np.broadcast_arrays(*(np.asarray(v, dtype=float)
-                                                      for v in (ax, ay, bx, by, ox, oy, r)))
+    # Element-wise arithmetic broadcasts by itself; every output has the broadcast shape.
+    ax, ay, bx, by, ox, oy, r = (np.asarray(v, dtype=float) for v in (ax, ay, bx, by, ox, oy, r))
     pax, pay = ax - ox, ay - oy
     pbx, pby = bx - ox, by - oy
     d_a = np.maximum(np.hypot(pax, pay), r * (1.0 + 1e-12))

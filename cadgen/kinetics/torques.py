@@ -24,7 +24,7 @@ shape (P,) give results of shape (N, P).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -120,10 +120,33 @@ class ArmCorrection:
                 arm2 + np.interp(th2, self.theta2, self.d_arm2_mm))
 
 
-def joint_torques(params, lengths, theta1, theta2, *, mu: float, entry=(0.0, 1.0),
-                  open_theta=(0.0, 0.0), arm_correction: ArmCorrection | None = None) -> Torques:
-    """Evaluate the torque components for N designs at P poses (see the module docstring).
-    ``arm_correction`` replaces the model's flexor arms by a built finger's."""
+@dataclass(frozen=True)
+class FlexorPath:
+    """What the torques at each (design, pose) need that does not depend on friction: the
+    flexor's moment arms, its changes of direction, its length and the passive torques; arrays of
+    shape (N, P). Computed once, it gives the torques for any mu (:func:`torques_at`), e.g. the
+    closing (+mu) and the releasing (-mu) regimes of the same poses."""
+
+    theta1: np.ndarray  # the poses as given (rad)
+    theta2: np.ndarray
+    arm1: np.ndarray  # model arms (mm), frictionless
+    arm2: np.ndarray
+    angle1: np.ndarray  # direction change before J1's tension counts: entry turn at t0 + wrap 1
+    angle2: np.ndarray  # direction change between J1 and J2: turns at t1 and t2 + wrap 2
+    passive1: np.ndarray
+    passive2: np.ndarray
+    flexor_length: np.ndarray
+    extensor_force: np.ndarray
+    wrapped1: np.ndarray
+    wrapped2: np.ndarray
+
+    def columns(self, sel: slice) -> "FlexorPath":
+        """The same path at the poses ``sel`` only."""
+        return FlexorPath(*(getattr(self, f.name)[..., sel] for f in fields(self)))
+
+
+def flexor_path(params, lengths, theta1, theta2, *, entry=(0.0, 1.0), open_theta=(0.0, 0.0)) -> FlexorPath:
+    """The friction-independent part of :func:`joint_torques` for N designs at P poses."""
     (t0x, t0y, t1x, t1y, t2x, t2y, t3x, t3y,
      k1, pre1, k2, pre2, kl, dl, r1, r2) = _columns(params)
     n = t0x.shape[0]
@@ -149,28 +172,44 @@ def joint_torques(params, lengths, theta1, theta2, *, mu: float, entry=(0.0, 1.0
     turn0 = turn_angle(ex, ey, seg1.ua_x, seg1.ua_y)
     turn1 = turn_angle(seg1.ub_x, seg1.ub_y, ux, uy)
     turn2 = turn_angle(ux, uy, seg2.ua_x, seg2.ua_y)
-    cut1 = capstan(turn0 + seg1.wrap, mu)
-    cut2 = cut1 * capstan(turn1 + turn2 + seg2.wrap, mu)
 
     # Passive elements.
     d1 = th1 - open_theta[0]
     d2 = th2 - open_theta[1]
     stretch = dl + r1 * d1 + r2 * d2
     f_ext = kl * np.maximum(stretch, 0.0)
-    passive1 = -k1 * (pre1 + d1) - f_ext * r1
-    passive2 = -k2 * (pre2 + d2) - f_ext * r2
+    return FlexorPath(
+        theta1=th1, theta2=th2, arm1=seg1.arm, arm2=seg2.arm,
+        angle1=turn0 + seg1.wrap, angle2=turn1 + turn2 + seg2.wrap,
+        passive1=-k1 * (pre1 + d1) - f_ext * r1, passive2=-k2 * (pre2 + d2) - f_ext * r2,
+        flexor_length=seg1.length + d12 + seg2.length, extensor_force=f_ext,
+        wrapped1=seg1.wrapped, wrapped2=seg2.wrapped)
 
-    arm1, arm2 = seg1.arm, seg2.arm
+
+def torques_at(path: FlexorPath, *, mu: float, arm_correction: ArmCorrection | None = None) -> Torques:
+    """The torque components on ``path`` with capstan friction ``mu`` (negative: the tendon is
+    paid out); ``arm_correction`` replaces the model's flexor arms by a built finger's."""
+    cut1 = capstan(path.angle1, mu)
+    cut2 = cut1 * capstan(path.angle2, mu)
+    arm1, arm2 = path.arm1, path.arm2
     if arm_correction is not None:
-        arm1, arm2 = arm_correction.apply(th1, th2, arm1, arm2)
+        arm1, arm2 = arm_correction.apply(path.theta1, path.theta2, arm1, arm2)
     return Torques(
         fric1=arm1 * cut1, fric2=arm2 * cut2,
         free1=arm1 + 0.0 * arm2, free2=arm2 + 0.0 * arm1,
-        passive1=passive1, passive2=passive2,
-        flexor_length=seg1.length + d12 + seg2.length,
-        extensor_force=f_ext,
-        wrapped1=seg1.wrapped, wrapped2=seg2.wrapped,
+        passive1=path.passive1, passive2=path.passive2,
+        flexor_length=path.flexor_length,
+        extensor_force=path.extensor_force,
+        wrapped1=path.wrapped1, wrapped2=path.wrapped2,
     )
+
+
+def joint_torques(params, lengths, theta1, theta2, *, mu: float, entry=(0.0, 1.0),
+                  open_theta=(0.0, 0.0), arm_correction: ArmCorrection | None = None) -> Torques:
+    """Evaluate the torque components for N designs at P poses (see the module docstring).
+    ``arm_correction`` replaces the model's flexor arms by a built finger's."""
+    return torques_at(flexor_path(params, lengths, theta1, theta2, entry=entry, open_theta=open_theta),
+                      mu=mu, arm_correction=arm_correction)
 
 
 def contact_torque_direction(theta2, proximal_length, distal_length, *, proximal_contact):
