@@ -8,7 +8,7 @@ Two tools:
   worker the same chunks are evaluated one after the other, so a search gives byte-identical
   results on any number of workers.
 * :func:`map_ordered` runs independent jobs (e.g. simulations) in forked workers and returns
-  their results in job order.
+  their results in job order (:func:`run_jobs` for argument-less jobs).
 
 Workers are forked, so they inherit the functions (closures included) instead of receiving
 them pickled; only arrays and results cross the process boundary. The number of workers is
@@ -120,3 +120,13 @@ def map_ordered(fn: Callable, jobs: Sequence, workers: int | None = None) -> lis
             return pool.map(_call_forked, [(index, job) for job in jobs], chunksize=1)
     finally:
         _FORKED[index] = None
+
+
+def _call(job: Callable):
+    return job()
+
+
+def run_jobs(jobs: Sequence[Callable], workers: int | None = None) -> list:
+    """[job() for job in jobs] on forked workers (see :func:`map_ordered`): put the slowest jobs
+    first, a free worker takes the next one."""
+    return map_ordered(_call, jobs, workers)

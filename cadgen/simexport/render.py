@@ -10,7 +10,9 @@ libosmesa6 with MUJOCO_GL=osmesa.
 from __future__ import annotations
 
 import math
+from functools import partial
 from pathlib import Path
+from typing import Callable
 
 import mujoco
 import numpy as np
@@ -64,39 +66,68 @@ def _pose(model: mujoco.MjModel, data: mujoco.MjData, theta) -> None:
     mujoco.mj_forward(model, data)
 
 
-def mujoco_renders(design: Design, xml: Path, out: Path, grasp: tuple[str, tuple[float, float]] | None) -> list[str]:
-    """PNGs into ``out`` (render/ of the output folder) with MuJoCo; returns their names."""
-    files = []
+def _assembly_shot(design: Design, xml: Path, out: Path, name: str, obj: str | None, theta) -> str:
     L = design.dimensions
     span = L.palm_length_mm + 2 * (L.proximal_length_mm + L.distal_length_mm)
-    shots = [("assembly_open", None, open_pose(design.model)), ("assembly_closed", None, closed_pose(design))]
+    model = load_model(xml, obj, design)
+    _colour(model)
+    data = mujoco.MjData(model)
+    _pose(model, data, theta)
+    palm = data.body("palm")
+    centre = palm.xpos + palm.xmat.reshape(3, 3) @ np.array([0.0, 0.35 * L.proximal_length_mm, 0.0]) * 1e-3
+    _render(model, data, out / f"{name}.png", lookat=centre, distance=0.95 * span * 1e-3,
+            azimuth=65.0, elevation=-18.0)
+    return f"{name}.png"
+
+
+def _part_shot(xml: Path, out: Path, part: str) -> str:
+    stl = (xml.parent / MESH_DIR / f"{part}.stl").resolve()
+    rgb = " ".join(f"{c:g}" for c in PART_COLOURS[part])
+    text = (f'<mujoco><compiler angle="radian"/><visual><global offwidth="{WIDTH_PX}" offheight="{HEIGHT_PX}"/>'
+            f'<quality shadowsize="2048"/></visual><asset><mesh name="m" file="{stl}" scale="0.001 0.001 0.001"/>'
+            f'{SKY}</asset><worldbody><light pos="0.1 -0.2 0.4" dir="-0.25 0.5 -0.8" diffuse="0.8 0.8 0.8"/>'
+            f'<light pos="-0.2 0.1 0.3" dir="0.5 -0.2 -0.6" diffuse="0.3 0.3 0.3" castshadow="false"/>'
+            f'<geom type="mesh" mesh="m" rgba="{rgb} 1"/></worldbody></mujoco>')
+    model = mujoco.MjModel.from_xml_string(text)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    _render(model, data, out / f"{part}.png", lookat=model.geom_pos[0], distance=3.5 * model.geom_rbound[0],
+            azimuth=-60.0, elevation=-35.0)
+    return f"{part}.png"
+
+
+def grasp_shot(design: Design, xml: Path, out: Path, grasp: tuple[str, tuple[float, float]]) -> Callable[[], str]:
+    """The assembly grasping ``grasp`` = (object spec, pose in rad), as a job."""
+    return partial(_assembly_shot, design, xml, out, f"assembly_grasp_{grasp[0].replace(':', '')}", grasp[0],
+                   grasp[1])
+
+
+def mujoco_shots(design: Design, xml: Path, out: Path) -> list[Callable[[], str]]:
+    """The pictures that do not depend on a grasp (assembly open and closed, each part), as
+    independent jobs; each writes one PNG into ``out`` and returns its name."""
+    return [partial(_assembly_shot, design, xml, out, "assembly_open", None, open_pose(design.model)),
+            partial(_assembly_shot, design, xml, out, "assembly_closed", None, closed_pose(design)),
+            *(partial(_part_shot, xml, out, part) for part in ("palm", "proximal_link", "distal_link"))]
+
+
+def mujoco_renders(design: Design, xml: Path, out: Path, grasp: tuple[str, tuple[float, float]] | None) -> list[str]:
+    """PNGs into ``out`` (render/ of the output folder) with MuJoCo; returns their names."""
+    shots = mujoco_shots(design, xml, out)
     if grasp is not None:
-        shots.append((f"assembly_grasp_{grasp[0].replace(':', '')}", grasp[0], grasp[1]))
-    for name, obj, theta in shots:
-        model = load_model(xml, obj, design)
-        _colour(model)
-        data = mujoco.MjData(model)
-        _pose(model, data, theta)
-        palm = data.body("palm")
-        centre = palm.xpos + palm.xmat.reshape(3, 3) @ np.array([0.0, 0.35 * L.proximal_length_mm, 0.0]) * 1e-3
-        _render(model, data, out / f"{name}.png", lookat=centre, distance=0.95 * span * 1e-3,
-                azimuth=65.0, elevation=-18.0)
-        files.append(f"{name}.png")
-    for part in ("palm", "proximal_link", "distal_link"):
-        stl = (xml.parent / MESH_DIR / f"{part}.stl").resolve()
-        rgb = " ".join(f"{c:g}" for c in PART_COLOURS[part])
-        text = (f'<mujoco><compiler angle="radian"/><visual><global offwidth="{WIDTH_PX}" offheight="{HEIGHT_PX}"/>'
-                f'<quality shadowsize="2048"/></visual><asset><mesh name="m" file="{stl}" scale="0.001 0.001 0.001"/>'
-                f'{SKY}</asset><worldbody><light pos="0.1 -0.2 0.4" dir="-0.25 0.5 -0.8" diffuse="0.8 0.8 0.8"/>'
-                f'<light pos="-0.2 0.1 0.3" dir="0.5 -0.2 -0.6" diffuse="0.3 0.3 0.3" castshadow="false"/>'
-                f'<geom type="mesh" mesh="m" rgba="{rgb} 1"/></worldbody></mujoco>')
-        model = mujoco.MjModel.from_xml_string(text)
-        data = mujoco.MjData(model)
-        mujoco.mj_forward(model, data)
-        _render(model, data, out / f"{part}.png", lookat=model.geom_pos[0], distance=3.5 * model.geom_rbound[0],
-                azimuth=-60.0, elevation=-35.0)
-        files.append(f"{part}.png")
-    return files
+        shots.insert(2, grasp_shot(design, xml, out, grasp))
+    return [shot() for shot in shots]
+
+
+NO_GL_ERRORS = (mujoco.FatalError, RuntimeError, AttributeError, ImportError)
+
+
+def try_shot(shot: Callable[[], str]) -> str | None:
+    """Run one render job; None (instead of an exception that may not cross a process boundary)
+    where no OpenGL context can be made."""
+    try:
+        return shot()
+    except NO_GL_ERRORS:
+        return None
 
 
 def fallback_renders(design: Design, out: Path, grasp) -> list[str]:
@@ -118,6 +149,6 @@ def render_all(design: Design, xml: Path, out: Path, *, grasp=None, log=print) -
     out.mkdir(parents=True, exist_ok=True)
     try:
         return mujoco_renders(design, xml, out, grasp), "mujoco"
-    except (mujoco.FatalError, RuntimeError, AttributeError, ImportError) as exc:
+    except NO_GL_ERRORS as exc:
         log(f"renders: no OpenGL context for MuJoCo ({type(exc).__name__}: {exc}); drawn with matplotlib instead")
         return fallback_renders(design, out, grasp), "matplotlib"

@@ -1,29 +1,43 @@
-"""The verify stage as the pipeline would run it: MuJoCo's check of the built gripper and its
-pictures, from the build stage's gripper.xml in the output folder.
-
-Not registered in :mod:`cadgen.pipeline` yet (the stage protocol is being reworked); wiring it
-takes the stage name "verify" after "build" and ``data, files = verify_stage(design, ctx.out)``.
-"""
+"""The verify stage as the pipeline runs it: MuJoCo's check of the built gripper and its
+pictures, from the build stage's gripper.xml in the output folder."""
 
 from __future__ import annotations
 
 import math
+from functools import partial
 from pathlib import Path
 
 from ..design import Design
-from .render import render_all
-from .verify import run_verify
+from ..parallel import run_jobs
+from .render import grasp_shot, mujoco_shots, render_all, try_shot
+from .verify import verify_jobs, verify_result, write_verify_json
 
 RENDER_DIR = "render/mujoco"
 
 
-def verify_stage(design: Design, out: Path, *, log=print) -> tuple[dict, list[str]]:
+def verify_stage(design: Design, out: Path, *, log=print, workers: int | None = None) -> tuple[dict, list[str]]:
     """Run the check on ``out``/gripper.xml, write ``out``/verify.json and the MuJoCo renders
     (assembly open, closed, grasping the 60 mm cylinder at the MuJoCo run's peak pose, each
-    part) into ``out``/render/mujoco/; returns (JSON data, files relative to ``out``)."""
-    result = run_verify(design, out, out)
+    part) into ``out``/render/mujoco/; returns (JSON data, files relative to ``out``).
+
+    The force ramps and the pictures that do not need the grasp pose are independent jobs, run
+    together on the workers (the pictures last: short jobs fill the end); the grasp picture
+    follows. Where MuJoCo cannot render, :func:`render_all` draws with matplotlib and says so."""
+    xml = out / "gripper.xml"
+    renders = out / RENDER_DIR
+    renders.mkdir(parents=True, exist_ok=True)
+    jobs = verify_jobs(design, xml)
+    shots = mujoco_shots(design, xml, renders)
+    outputs = run_jobs([j.run for j in jobs] + [partial(try_shot, s) for s in shots], workers)
+    result = verify_result(design, xml, jobs, outputs[:len(jobs)])
+    write_verify_json(result, out)
     grasp = result.runs.get("circle60", {}).get("mujoco")
     pose = None if grasp is None else ("circle:60", tuple(math.radians(v) for v in grasp.peak_pose_deg))
-    names, how = render_all(design, out / "gripper.xml", out / RENDER_DIR, grasp=pose, log=log)
+    static = outputs[len(jobs):]
+    grasp_name = None if pose is None or None in static else try_shot(grasp_shot(design, xml, renders, pose))
+    if None in static or (pose is not None and grasp_name is None):
+        names, how = render_all(design, xml, renders, grasp=pose, log=log)
+    else:
+        names, how = [*static[:2], *([grasp_name] if grasp_name else []), *static[2:]], "mujoco"
     data = {**result.to_json(), "renderer": how}
     return data, ["verify.json", *(f"{RENDER_DIR}/{n}" for n in names)]

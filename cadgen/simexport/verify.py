@@ -19,7 +19,9 @@ import json
 import math
 import tempfile
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
+from typing import Callable
 
 import mujoco
 import numpy as np
@@ -28,6 +30,7 @@ from ..design import Design
 from ..dimensions.objects import parse_object
 from ..errors import CadgenError
 from ..kinetics.cost import design_lengths
+from ..parallel import run_jobs
 from ..simulate.depth import default_center_y_mm
 from ..simulate.quasistatic import simulate
 from .files import write_sim_files
@@ -192,37 +195,63 @@ def _targets(runs: dict, sim_outcomes: dict) -> dict:
     }
 
 
-def run_verify(design: Design, build_dir: str | Path | None = None, out_dir: str | Path | None = None,
-               *, objects=OBJECTS) -> VerifyResult:
-    """Verify ``design`` with ``build_dir``/gripper.xml (written to a temporary folder when
-    ``build_dir`` is None or has none); writes ``out_dir``/verify.json when given."""
-    with tempfile.TemporaryDirectory(prefix="cadgen-verify-") as tmp:
-        xml = Path(build_dir) / "gripper.xml" if build_dir is not None else None
-        if xml is None or not xml.is_file():
-            write_sim_files(design, Path(tmp))
-            xml = Path(tmp) / "gripper.xml"
-        f_max = design.model.f_envel_n
-        frictionless = dataclasses.replace(design, model=dataclasses.replace(design.model, mu=0.0))
-        base = mujoco.MjModel.from_xml_path(str(xml))
-        open_theta = (float(base.qpos0[base.joint("right_j1").qposadr[0]]),
-                      float(base.qpos0[base.joint("right_j2").qposadr[0]]))
-        lo2 = float(base.jnt_range[base.joint("right_j2").id][0])
-        hanging = rest_under_gravity(base)
-        capstan = Capstan(design.kinetic_vector(), design_lengths(design), design.model.mu,
-                           design.model.flexor_entry, open_theta)
-        runs, outcomes = {}, {}
-        for obj in (None, *objects):
-            label = "free" if obj is None else obj.replace(":", "")
-            has = obj is not None
-            r = {"mujoco": _trace_figures(run_ramp(load_model(xml, obj, design), f_max_n=f_max,
-                                                   capstan=capstan), lo2, has),
-                 "mujoco_frictionless": _trace_figures(run_ramp(load_model(xml, obj, design), f_max_n=f_max),
-                                                       lo2, has)}
-            r["quasistatic"], outcomes[label] = _quasistatic(design, obj, f_max)
-            if obj is None:
-                r["quasistatic_frictionless"], _ = _quasistatic(frictionless, None, f_max)
-            runs[label] = r
-    result = VerifyResult(
+@dataclass(frozen=True)
+class VerifyJob:
+    """One independent run of the check: ``run()`` returns its RunFigures (and, for a
+    quasi-static run, the simulation's own outcome)."""
+
+    label: str  # free, circle60, ...
+    variant: str  # mujoco, mujoco_frictionless, quasistatic, quasistatic_frictionless
+    run: Callable[[], object]
+
+
+def _mujoco_run(xml: Path, obj: str | None, design: Design, f_max: float, lo2: float,
+                capstan: Capstan | None) -> RunFigures:
+    trace = run_ramp(load_model(xml, obj, design), f_max_n=f_max, capstan=capstan)
+    return _trace_figures(trace, lo2, obj is not None)
+
+
+def _joint_limits(xml: Path) -> tuple[tuple[float, float], float]:
+    """(open pose, theta2's lower stop) of the right finger in gripper.xml (rad)."""
+    base = mujoco.MjModel.from_xml_path(str(xml))
+    open_theta = (float(base.qpos0[base.joint("right_j1").qposadr[0]]),
+                  float(base.qpos0[base.joint("right_j2").qposadr[0]]))
+    return open_theta, float(base.jnt_range[base.joint("right_j2").id][0])
+
+
+def verify_jobs(design: Design, xml: Path, objects=OBJECTS) -> list[VerifyJob]:
+    """The check's runs on ``xml``, independent of each other (so they can run on several
+    workers), the slowest first: MuJoCo with capstan losses, MuJoCo frictionless, quasi-static."""
+    f_max = design.model.f_envel_n
+    frictionless = dataclasses.replace(design, model=dataclasses.replace(design.model, mu=0.0))
+    open_theta, lo2 = _joint_limits(xml)
+    capstan = Capstan(design.kinetic_vector(), design_lengths(design), design.model.mu,
+                      design.model.flexor_entry, open_theta)
+    labelled = [("free" if obj is None else obj.replace(":", ""), obj) for obj in (None, *objects)]
+    jobs = [VerifyJob(label, "mujoco", partial(_mujoco_run, xml, obj, design, f_max, lo2, capstan))
+            for label, obj in labelled]
+    jobs += [VerifyJob(label, "mujoco_frictionless", partial(_mujoco_run, xml, obj, design, f_max, lo2, None))
+             for label, obj in labelled]
+    jobs += [VerifyJob(label, "quasistatic", partial(_quasistatic, design, obj, f_max)) for label, obj in labelled]
+    jobs.append(VerifyJob("free", "quasistatic_frictionless", partial(_quasistatic, frictionless, None, f_max)))
+    return jobs
+
+
+def verify_result(design: Design, xml: Path, jobs: list[VerifyJob], outputs: list) -> VerifyResult:
+    """verify.json's record from the jobs' outputs (in job order)."""
+    runs: dict[str, dict] = {}
+    outcomes: dict[str, str] = {}
+    for job, out in zip(jobs, outputs):
+        if job.variant == "quasistatic":
+            out, outcomes[job.label] = out
+        elif job.variant == "quasistatic_frictionless":
+            out = out[0]
+        runs.setdefault(job.label, {})[job.variant] = out
+    order = ("mujoco", "mujoco_frictionless", "quasistatic", "quasistatic_frictionless")
+    runs = {label: {v: r[v] for v in order if v in r} for label, r in runs.items()}
+    f_max = design.model.f_envel_n
+    hanging = rest_under_gravity(mujoco.MjModel.from_xml_path(str(xml)))
+    return VerifyResult(
         design=design.name, mujoco_version=mujoco.__version__, runs=runs, simulate_outcomes=outcomes,
         targets=_targets(runs, outcomes),
         settings={"level_n": LEVEL_N, "f_max_n": f_max, "gravity": "off", "onset_deg": ONSET_DEG,
@@ -231,10 +260,29 @@ def run_verify(design: Design, build_dir: str | Path | None = None, out_dir: str
                              " kinetic model, +mu loading, -mu unloading; no static band",
                   "objects": "capsules along the joint axes, fixed at the simulate stage's depth"},
         gravity_rest_deg=(_r(math.degrees(hanging[0])), _r(math.degrees(hanging[1]))))
+
+
+def write_verify_json(result: VerifyResult, out_dir: str | Path) -> None:
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    tmpf = out / ".verify.json.tmp"
+    tmpf.write_text(json.dumps(result.to_json(), indent=1, sort_keys=True) + "\n")
+    tmpf.replace(out / "verify.json")
+
+
+def run_verify(design: Design, build_dir: str | Path | None = None, out_dir: str | Path | None = None,
+               *, objects=OBJECTS, workers: int | None = None) -> VerifyResult:
+    """Verify ``design`` with ``build_dir``/gripper.xml (written to a temporary folder when
+    ``build_dir`` is None or has none); writes ``out_dir``/verify.json when given. The runs are
+    spread over ``workers`` processes (:func:`cadgen.parallel.run_jobs`); the result does not
+    depend on their number."""
+    with tempfile.TemporaryDirectory(prefix="cadgen-verify-") as tmp:
+        xml = Path(build_dir) / "gripper.xml" if build_dir is not None else None
+        if xml is None or not xml.is_file():
+            write_sim_files(design, Path(tmp))
+            xml = Path(tmp) / "gripper.xml"
+        jobs = verify_jobs(design, xml, objects)
+        result = verify_result(design, xml, jobs, run_jobs([j.run for j in jobs], workers))
     if out_dir is not None:
-        out = Path(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
-        tmpf = out / ".verify.json.tmp"
-        tmpf.write_text(json.dumps(result.to_json(), indent=1, sort_keys=True) + "\n")
-        tmpf.replace(out / "verify.json")
+        write_verify_json(result, out_dir)
     return result
