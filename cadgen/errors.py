@@ -26,13 +26,20 @@ class DesignError(CadgenError):
         self.allowed = allowed
         super().__init__(f"{where}: {field} = {_show(value)}: {allowed}")
 
+    def __reduce__(self):  # so that it crosses a process boundary (a worker's error) intact
+        return type(self), (self.where, self.field, self.value, self.allowed)
+
 
 class StageError(CadgenError):
     """A pipeline stage could not complete for a reason the user can act on."""
 
     def __init__(self, stage: str, message: str):
         self.stage = stage
+        self.message = message
         super().__init__(f"[{stage}] {message}")
+
+    def __reduce__(self):  # so that it crosses a process boundary (a worker's error) intact
+        return type(self), (self.stage, self.message)
 
 
 def _show(value: object) -> str:

@@ -20,7 +20,9 @@ from __future__ import annotations
 import math
 import multiprocessing as mp
 import os
+import resource
 import signal
+import time
 from typing import Callable, Sequence
 
 import numpy as np
@@ -122,11 +124,70 @@ def map_ordered(fn: Callable, jobs: Sequence, workers: int | None = None) -> lis
         _FORKED[index] = None
 
 
-def _call(job: Callable):
-    return job()
-
-
 def run_jobs(jobs: Sequence[Callable], workers: int | None = None) -> list:
-    """[job() for job in jobs] on forked workers (see :func:`map_ordered`): put the slowest jobs
-    first, a free worker takes the next one."""
-    return map_ordered(_call, jobs, workers)
+    """[job() for job in jobs] on forked workers (see :func:`map_ordered`); only the jobs' indices
+    cross the process boundary, so a job may hold anything (solids, closures). Put the slowest
+    jobs first: a free worker takes the next one."""
+    jobs = list(jobs)
+    return map_ordered(lambda i: jobs[i](), list(range(len(jobs))), workers)
+
+
+def _cpu_s() -> float:
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    return own.ru_utime + own.ru_stime
+
+
+class Background:
+    """Jobs that run on forked workers while this process carries on with other work.
+
+    ``results()`` waits for them and returns their results in job order; ``wall_s`` and
+    ``cpu_s`` are then the time from the start to the last job's end and the CPU the jobs used.
+    This process keeps working, so the jobs get one worker less than :func:`default_workers`;
+    with a single worker (or inside a worker) they run at once, here. Use as a context manager,
+    so that an error or an interrupt stops the workers."""
+
+    def __init__(self, jobs: Sequence[Callable], workers: int | None = None):
+        self._jobs = list(jobs)
+        workers = (default_workers() if workers is None else max(int(workers), 1)) - 1
+        self._pool = self._async = self._index = None
+        self._t0 = time.perf_counter()
+        self.wall_s = self.cpu_s = 0.0
+        if workers < 1 or mp.current_process().daemon or not self._jobs:
+            c0 = _cpu_s()
+            self._results = [job() for job in self._jobs]
+            self.wall_s, self.cpu_s = time.perf_counter() - self._t0, _cpu_s() - c0
+            return
+        jobs_ = self._jobs
+
+        def timed(i):
+            c0 = _cpu_s()
+            out = jobs_[i]()
+            return out, time.perf_counter(), _cpu_s() - c0
+
+        _FORKED.append(timed)
+        self._index = len(_FORKED) - 1
+        self._pool = mp.get_context("fork").Pool(min(workers, len(jobs_)), initializer=_worker_init)
+        self._async = self._pool.map_async(_call_forked, [(self._index, i) for i in range(len(jobs_))], chunksize=1)
+
+    def __enter__(self) -> "Background":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def results(self) -> list:
+        if self._async is not None:
+            timed = self._async.get()
+            self._results = [r for r, _end, _cpu in timed]
+            self.wall_s = max(end for _r, end, _cpu in timed) - self._t0
+            self.cpu_s = sum(cpu for _r, _end, cpu in timed)
+            self._async = None
+            self.close()
+        return self._results
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.terminate()
+            self._pool.join()
+            self._pool = None
+            _FORKED[self._index] = None

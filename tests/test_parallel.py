@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from cadgen.design import load_design
+from cadgen.errors import StageError
 from cadgen.optimize.engine import minimize
 from cadgen.optimize.problems import kinetic_problem
-from cadgen.parallel import RowPool, chunk_bounds, map_ordered
+from cadgen.parallel import Background, RowPool, chunk_bounds, map_ordered, run_jobs
+from cadgen.simexport.verify import run_verify
 
 from .conftest import TEMPLATES
 
@@ -44,3 +47,43 @@ def test_kinetic_search_is_byte_identical_on_one_and_two_workers():
 
 def test_map_ordered_keeps_job_order():
     assert map_ordered(lambda k: k * k, list(range(7)), workers=2) == [k * k for k in range(7)]
+
+
+def test_run_jobs_takes_jobs_that_cannot_be_pickled():
+    """Only job indices cross to the workers: a job may close over anything (here a lambda and
+    a generator, neither of which pickles)."""
+    gen = (k for k in range(3))
+    jobs = [lambda: 1, lambda: type(gen).__name__, lambda: sum(range(10))]
+    assert run_jobs(jobs, workers=2) == run_jobs(jobs, workers=1) == [1, "generator", 45]
+
+
+def test_background_jobs_run_beside_this_process_and_keep_their_order():
+    """Background jobs run on a worker while this process works; results() returns them in job
+    order with their wall and CPU time; with one worker they run here, with the same results."""
+    jobs = [lambda: sum(i * i for i in range(200_000)), lambda: "second", lambda: [3]]
+    with Background(jobs, workers=2) as bg:
+        here = sum(range(100_000))
+        two = bg.results()
+    with Background(jobs, workers=1) as bg1:
+        one = bg1.results()
+    assert here == 4_999_950_000
+    assert one == two == [sum(i * i for i in range(200_000)), "second", [3]]
+    assert bg.wall_s > 0 and bg.cpu_s > 0
+
+
+def test_a_users_error_in_a_worker_arrives_whole():
+    """A CadgenError raised by a worker's job (a failing gate check, say) reaches this process
+    with its message and type."""
+    def fail():
+        raise StageError("build", "palm: wall thinner than 1.2 mm")
+
+    with pytest.raises(StageError, match=r"^\[build\] palm: wall thinner than 1.2 mm$"):
+        run_jobs([lambda: 1, fail], workers=2)
+
+
+def test_verify_runs_are_identical_on_one_and_two_workers():
+    """The MuJoCo check's runs (free closing only, to keep it short) on one and two workers."""
+    design = load_design(TEMPLATES / "default.toml")
+    one = run_verify(design, objects=(), workers=1)
+    two = run_verify(design, objects=(), workers=2)
+    assert one == two and one.to_json() == two.to_json()

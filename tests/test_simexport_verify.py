@@ -4,7 +4,7 @@ the cylinders the simulate stage envelops and reopen; verify.json round-trips; t
 from __future__ import annotations
 
 import json
-import time
+import resource
 
 import numpy as np
 import pytest
@@ -30,13 +30,20 @@ def searched():
 @pytest.fixture(scope="module")
 def verified(searched, tmp_path_factory):
     out = tmp_path_factory.mktemp("verify")
-    t0 = time.process_time()
+    t0 = _cpu_s()
     result = run_verify(searched, None, out)
-    return result, time.process_time() - t0, out
+    return result, _cpu_s() - t0, out
+
+
+def _cpu_s() -> float:
+    """CPU seconds of this process and of its finished worker processes (the runs are spread
+    over workers)."""
+    own, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
 
 
 def test_verify_run_on_a_small_design_takes_at_most_60_s(verified):
-    """CPU time of this (single-threaded) process: on an idle core that is the wall time; on the
+    """CPU time of this process and its workers: on idle cores the wall time is less; on the
     shared development machines the wall time also counts the other processes' load."""
     _result, seconds, _out = verified
     assert seconds <= 60.0, seconds
