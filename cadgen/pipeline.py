@@ -1,7 +1,8 @@
 """The whole pipeline: template in, printable, buildable gripper with its evidence out.
 
-Stages, in order: dimensions -> kinetics -> snap -> simulate -> build -> bom -> report. Each
-stage's result is stored in ``DIR/cache/<stage>.json`` with the key (hash) of its inputs: the
+Stages, in order: dimensions -> kinetics -> snap -> simulate -> build -> verify -> bom -> report.
+A stage marked ``background`` (simulate: only the report reads it) runs on a worker beside the
+stages after it and is recorded when the first stage that ``reads`` it starts. Each stage's result is stored in ``DIR/cache/<stage>.json`` with the key (hash) of its inputs: the
 upstream design, the seed, its evaluation budget and the hash of cadgen's own source code. A
 re-run whose key matches reuses the stage (and its files) from the previous output and says so.
 
@@ -88,8 +89,9 @@ class StageRecord:
     name: str
     key: str
     reused: bool
-    seconds: float
+    seconds: float  # wall time; for a background stage from its start to the end of its last job
     summary: str
+    background_cpu_s: float | None = None  # CPU of a background stage's workers
 
 
 class _Interrupted(Exception):
@@ -166,12 +168,40 @@ def run_pipeline(template: str | Path, out_dir: str | Path, *, budget_s: float =
         ctx.prices = price_list
         ctx.extra_inputs["bom"] = "prices " + price_list.sha256
     records: list[StageRecord] = []
+    pending: dict[str, tuple] = {}  # background stage -> (index, key, handle, files)
+
+    def finish(stage: str) -> None:
+        """Wait for a background stage, then record it like any other."""
+        i, key, handle = pending.pop(stage)
+        st = stages.BY_NAME[stage]
+        try:
+            result, files = st.finish(ctx, handle)
+        except CadgenError as exc:
+            if isinstance(exc, StageError):
+                raise
+            raise StageError(stage, str(exc)) from None
+        close(stage, i, key, result, files, handle.wall_s, False,
+              f"({handle.wall_s:.1f} s, beside the stages after it)", handle.cpu_s)
+
+    def close(stage, i, key, result, files, seconds, reused, timing, background_cpu_s=None) -> None:
+        ctx.results[stage] = result
+        st = stages.BY_NAME[stage]
+        (staging / "cache").mkdir(exist_ok=True)
+        atomic.write_text(staging / "cache" / f"{stage}.json",
+                          json.dumps({"key": key, "files": sorted(files), "data": result.to_json()}, indent=1, sort_keys=True))
+        records.append(StageRecord(stage, key, reused, seconds, st.summary(result), background_cpu_s))
+        how = "reused (inputs unchanged)" if reused else st.summary(result)
+        log(f"[{i}/{len(STAGES)}] {stage:<10} {how}  {timing}")
+
     try:
         code = ctx.code_sha256 = source_hash()
         # Each key chains the previous stage's key, so any upstream change invalidates downstream.
         upstream = _key("template", design.to_toml())
         for i, st in enumerate(stages.STAGES, start=1):
             stage = st.name
+            # A stage that reads a background stage's result waits for it first.
+            for name in [n for n in pending if n in getattr(st, "reads", STAGES)]:
+                finish(name)
             if reporter is not None:
                 reporter.start(i, len(STAGES), stage)
             t0 = time.perf_counter()
@@ -181,6 +211,7 @@ def run_pipeline(template: str | Path, out_dir: str | Path, *, budget_s: float =
             if allow_unbuildable and stage == "build":
                 inputs.append("allow-unbuildable")
             key = _key(stage, code, upstream, *inputs)
+            upstream = key
             cached = _load_cache(previous, stage, key)
             try:
                 if cached is not None:
@@ -190,22 +221,20 @@ def run_pipeline(template: str | Path, out_dir: str | Path, *, budget_s: float =
                         shutil.copy2(previous / rel, dst)
                     result, files = st.result_type.from_json(cached["data"]), cached["files"]
                     st.restore(ctx, result)
+                elif getattr(st, "background", False):
+                    pending[stage] = (i, key, st.start(ctx))
+                    log(f"[{i}/{len(STAGES)}] {stage:<10} running in the background")
+                    continue
                 else:
                     result, files = st.run(ctx)
             except CadgenError as exc:
                 if isinstance(exc, StageError):
                     raise
                 raise StageError(stage, str(exc)) from None
-            ctx.results[stage] = result
-            seconds = time.perf_counter() - t0
-            summary = st.summary(result)
-            (staging / "cache").mkdir(exist_ok=True)
-            atomic.write_text(staging / "cache" / f"{stage}.json",
-                              json.dumps({"key": key, "files": sorted(files), "data": result.to_json()}, indent=1, sort_keys=True))
-            records.append(StageRecord(stage, key, cached is not None, seconds, summary))
-            how = "reused (inputs unchanged)" if cached is not None else summary
-            log(f"[{i}/{len(STAGES)}] {stage:<10} {how}  ({seconds:.1f} s)")
-            upstream = key
+            close(stage, i, key, result, files, time.perf_counter() - t0, cached is not None,
+                  f"({time.perf_counter() - t0:.1f} s)")
+        for name in list(pending):
+            finish(name)
         stages.write_design_files(ctx, records)
         target.commit()
         return records
@@ -217,5 +246,7 @@ def run_pipeline(template: str | Path, out_dir: str | Path, *, budget_s: float =
         target.rollback()
         raise
     finally:
+        for *_where, handle in pending.values():
+            handle.close()
         for s, h in old_handlers.items():
             signal.signal(s, h)

@@ -24,12 +24,12 @@ from .dimensions.coverage import evaluate
 from .dimensions.objects import load_objects, paper_object_space, parse_object
 from .dimensions.plot import plot_coverage
 from .dimensions.problem import apply_dimensions, dimension_problem
-from .geometry.export import gate, write_build_files
+from .geometry.export import gate, render_jobs, write_build_files
 from .kinetics.behaviour import behaviour_report
 from .kinetics.cost import closing_force_window, evaluate_design
 from .optimize.engine import minimize
 from .optimize.kinetic import optimize_kinetics
-from .parallel import map_ordered
+from .parallel import Background, map_ordered
 from .parts import assemble, knuckle_radius_mm, with_buildable_bounds
 from .parts.buildable import require_buildable
 from .parts.snap import snap_design
@@ -109,7 +109,11 @@ def _simulate_one(design: Design, img: Path, obj: str | None):
 
 
 class Stage(Protocol):
-    """One pipeline stage: compute it, or restore it from its cached record, and say what it did."""
+    """One pipeline stage: compute it, or restore it from its cached record, and say what it did.
+
+    Optional: ``reads`` (the stages whose results it uses; default all before it) and
+    ``background`` (then ``start(ctx)`` returns a :class:`cadgen.parallel.Background` and
+    ``finish(ctx, handle)`` the record and files, as ``run`` would)."""
 
     name: str
     result_type: type[JsonRecord]
@@ -219,13 +223,25 @@ class _NothingToRestore:
 
 
 class SimulateStage(_NothingToRestore):
-    name, result_type = "simulate", SimulateResult
+    """Quasi-static closing runs with their plots; nothing after it but the report reads them, so
+    the pipeline runs it in the background (:meth:`start`, :meth:`finish`)."""
 
-    def run(self, ctx) -> tuple[SimulateResult, list[str]]:
+    name, result_type = "simulate", SimulateResult
+    background = True
+
+    def start(self, ctx) -> Background:
         design = ctx.designs["snap"]
         (ctx.out / "img").mkdir(exist_ok=True)
-        # The runs are independent: one per worker; each writes its own plots.
-        sims = map_ordered(partial(_simulate_one, design, ctx.out / "img"), (None, *SIM_OBJECTS))
+        # The runs are independent; each writes its own plots.
+        return Background([partial(_simulate_one, design, ctx.out / "img", obj) for obj in (None, *SIM_OBJECTS)])
+
+    def run(self, ctx) -> tuple[SimulateResult, list[str]]:
+        with self.start(ctx) as runs:
+            return self.finish(ctx, runs)
+
+    def finish(self, ctx, runs: Background) -> tuple[SimulateResult, list[str]]:
+        design = ctx.designs["snap"]
+        sims = runs.results()
         checks = checks_from(design, sims[0], sims[1], SIM_OBJECTS[0])
         files, runs = [], {}
         for obj, sim in zip((None, *SIM_OBJECTS), sims):
@@ -242,12 +258,19 @@ class SimulateStage(_NothingToRestore):
 
 class BuildStage(_NothingToRestore):
     name, result_type = "build", BuildResult
+    reads = ("snap",)
 
     def run(self, ctx) -> tuple[BuildResult, list[str]]:
         design = ctx.designs["snap"]
         assembly = ctx.assembly = assemble(design)
         unbuildable = require_buildable(design, assembly.chosen, allow_unbuildable=ctx.allow_unbuildable)
-        summary = write_build_files(design, assembly, ctx.out, gate(design, assembly), unbuildable=unbuildable)
+        # The pictures need no gate: drawn on a worker while the gate's checks run on the others.
+        renders = render_jobs(design, assembly, ctx.out)
+        with Background(list(renders.values())) as drawing:
+            checked = gate(design, assembly)
+            drawing.results()
+        summary = write_build_files(design, assembly, ctx.out, checked, renders=list(renders),
+                                    unbuildable=unbuildable)
         # The same parts for simulators: gripper.xml, gripper.urdf and meshes/.
         _sim, sim_files = write_sim_files(design, ctx.out, assembly=assembly)
         files = sorted([*summary["files"], "build.json", *sim_files])
@@ -265,6 +288,7 @@ class VerifyStage(_NothingToRestore):
     """MuJoCo loads the build's gripper.xml and runs slow force ramps beside the quasi-static model."""
 
     name, result_type = "verify", VerifyStageResult
+    reads = ("snap", "build")
 
     def run(self, ctx) -> tuple[VerifyStageResult, list[str]]:
         data, files = verify_stage(ctx.designs["snap"], ctx.out, log=lambda _line: None)
@@ -279,6 +303,7 @@ class VerifyStage(_NothingToRestore):
 
 class BomStage(_NothingToRestore):
     name, result_type = "bom", BomResult
+    reads = ("snap", "build")
 
     def run(self, ctx) -> tuple[BomResult, list[str]]:
         design = ctx.designs["snap"]
@@ -308,6 +333,7 @@ class ReportStage(_NothingToRestore):
 #: The stages in pipeline order.
 STAGES: tuple[Stage, ...] = (DimensionsStage(), KineticsStage(), SnapStage(), SimulateStage(), BuildStage(),
                              VerifyStage(), BomStage(), ReportStage())
+BY_NAME = {st.name: st for st in STAGES}
 
 
 def provenance(ctx) -> dict:

@@ -12,7 +12,9 @@ import json
 import math
 import struct
 import zipfile
+from functools import partial
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 import trimesh
@@ -20,8 +22,9 @@ from manifold3d import Manifold
 
 from .. import atomic, outdir
 from ..design import Design
-from ..errors import StageError
+from ..errors import CadgenError, StageError
 from ..kinetics.travel import open_pose
+from ..parallel import run_jobs
 from .asbuilt import as_built, check_arms
 from .assembly import Assembly, closed_pose, placed
 from .assembly_check import (check_fingers, check_insertions, check_legs, check_nut_and_heads, check_shoulders,
@@ -42,21 +45,44 @@ _STL_HEADER = b"cadgen binary STL, units mm".ljust(80, b" ")
 _ZIP_DATE = (2000, 1, 1, 0, 0, 0)
 
 
-def gate(design: Design, assembly: Assembly) -> dict:
-    """The validity gate: solid checks, walls and interference; a summary of what was measured."""
+def gate(design: Design, assembly: Assembly, *, workers: int | None = None) -> dict:
+    """The validity gate: solid checks, walls and interference; a summary of what was measured.
+
+    The checks after the solids' own are independent: they run on ``workers`` processes
+    (:func:`cadgen.parallel.run_jobs`), and the first failing one in the order below is the error
+    raised, as if they had run one after the other."""
     check_palm_flexor_layout(design, assembly.hardware)
     solids = {p.name: p.solid for p in assembly.printed}
     meshes = {name: check_solid(name, s) for name, s in solids.items()}
-    check_exit_posts(design, assembly.hardware, meshes)
-    check_joint_walls(design, assembly.hardware, meshes)
-    check_channel_walls(design, assembly.hardware, meshes)
-    worst = check_interference(design, assembly.hardware, solids)
-    tendon = as_built(design, assembly)
-    check_arms(design, tendon)
+    hw = assembly.hardware
+    outcomes = run_jobs([partial(_outcome, check_exit_posts, design, hw, meshes),
+                         partial(_outcome, check_joint_walls, design, hw, meshes),
+                         partial(_outcome, check_channel_walls, design, hw, meshes),
+                         partial(_outcome, check_interference, design, hw, solids),
+                         partial(_outcome, _as_built_checked, design, assembly),
+                         partial(_outcome, assembly_check, design, assembly, solids, meshes)], workers)
+    for outcome in outcomes:
+        if isinstance(outcome, CadgenError):
+            raise outcome
+    *_walls, worst, tendon, checked = outcomes
     return {"parts": {n: {"volume_mm3": round(s.volume(), 3), "triangles": len(meshes[n].faces)}
                       for n, s in solids.items()},
             "max_neighbour_overlap_mm3": round(worst, 6), "tendon": tendon,
-            "assembly_check": assembly_check(design, assembly, solids, meshes)}
+            "assembly_check": checked}
+
+
+def _outcome(check, *args):
+    """A check's result, or the user-facing error it raised (returned, to be raised in order)."""
+    try:
+        return check(*args)
+    except CadgenError as exc:
+        return exc
+
+
+def _as_built_checked(design: Design, assembly: Assembly) -> dict:
+    tendon = as_built(design, assembly)
+    check_arms(design, tendon)
+    return tendon
 
 
 def assembly_check(design: Design, assembly: Assembly, solids: dict, meshes: dict) -> dict:
@@ -210,13 +236,42 @@ def write_build(design: Design, assembly: Assembly, out_dir: str | Path, *, rend
                                  unbuildable=unbuildable, slice_parts=slice_parts)
 
 
+def render_jobs(design: Design, assembly: Assembly, folder: Path) -> dict[str, Callable[[], None]]:
+    """The build's PNGs as independent jobs, by file (relative to ``folder``, whose render/
+    sub-folder this creates): each part in its print orientation, the exploded finger, each joint,
+    the assembly open and closed."""
+    (Path(folder) / "render").mkdir(exist_ok=True)
+    out = Path(folder) / "render"
+    jobs: dict[str, Callable[[], None]] = {}
+    for p in assembly.printed:
+        jobs[f"render/{p.name}.png"] = partial(_render_flat_part, p.solid, p.name, out / f"{p.name}.png")
+    jobs["render/exploded_finger.png"] = partial(render_exploded_finger, design, assembly, out / "exploded_finger.png")
+    for joint in ("proximal", "distal"):
+        jobs[f"render/joint_{joint}.png"] = partial(render_joint, design, assembly, joint, out / f"joint_{joint}.png")
+    for label, pose in (("open", open_pose(design.model)), ("closed", closed_pose(design))):
+        title = (f"{design.name}: {label} pose (theta1 = {math.degrees(pose[0]):.0f} deg, "
+                 f"theta2 = {math.degrees(pose[1]):.0f} deg)")
+        jobs[f"render/assembly_{label}.png"] = partial(_render_placed, design, assembly, pose, title,
+                                                       out / f"assembly_{label}.png")
+    return jobs
+
+
+def _render_flat_part(solid: Manifold, name: str, path: Path) -> None:
+    render_part(lay_flat(solid), name, path)
+
+
+def _render_placed(design: Design, assembly: Assembly, pose, title: str, path: Path) -> None:
+    render_assembly(placed(design, assembly, *pose), title, path)
+
+
 def write_build_files(design: Design, assembly: Assembly, folder: Path, summary: dict, *,
-                      renders: bool = True, unbuildable: list[str] | tuple[str, ...] = (),
+                      renders: bool | list[str] = True, unbuildable: list[str] | tuple[str, ...] = (),
                       slice_parts: bool = False) -> dict:
     """Write the build files of a gated ``assembly`` (``summary`` from :func:`gate`) into the
     fresh folder ``folder``; return build.json's content. Every part is laid in its print
     orientation (:mod:`cadgen.geometry.orient`) and cleaned for float32; every printable file is
-    read back and checked as written (:mod:`cadgen.geometry.filecheck`)."""
+    read back and checked as written (:mod:`cadgen.geometry.filecheck`). ``renders``: True to
+    draw the PNGs (:func:`render_jobs`), False for none, or the files of renders already drawn."""
     summary = {**summary, "unbuildable": list(unbuildable)}
     tmp = Path(folder)
     (tmp / "stl").mkdir()
@@ -236,21 +291,11 @@ def write_build_files(design: Design, assembly: Assembly, folder: Path, summary:
     for label, pose in (("open", th_open), ("closed", th_closed)):
         atomic.write_bytes(tmp / f"assembly_{label}.glb", assembly_glb(placed(design, assembly, *pose)))
         files.append(f"assembly_{label}.glb")
-    if renders:
-        (tmp / "render").mkdir()
-        for name, solid in flat.items():
-            render_part(solid, name, tmp / "render" / f"{name}.png")
-            files.append(f"render/{name}.png")
-        render_exploded_finger(design, assembly, tmp / "render" / "exploded_finger.png")
-        files.append("render/exploded_finger.png")
-        for joint in ("proximal", "distal"):
-            render_joint(design, assembly, joint, tmp / "render" / f"joint_{joint}.png")
-            files.append(f"render/joint_{joint}.png")
-        for label, pose in (("open", th_open), ("closed", th_closed)):
-            render_assembly(placed(design, assembly, *pose), f"{design.name}: {label} pose"
-                            f" (theta1 = {math.degrees(pose[0]):.0f} deg, theta2 = {math.degrees(pose[1]):.0f} deg)",
-                            tmp / "render" / f"assembly_{label}.png")
-            files.append(f"render/assembly_{label}.png")
+    if renders is True:
+        jobs = render_jobs(design, assembly, tmp)
+        run_jobs(list(jobs.values()))
+        renders = list(jobs)
+    files += list(renders or [])
     solids = {p.name: p.solid for p in assembly.printed}
     print_info = {n: {**o.to_json(), "stl": f"stl/{n}.stl",
                       "translation_mm": [round(float(v), 9) for v in placement(solids[n], o)]}

@@ -40,8 +40,9 @@ def _arrow(ax, v, color, ls="-", label=None):
         ax.plot([], [], color=color, ls=ls, label=label)
 
 
-def plot_torque_ratios(design: Design, path_fingertip: str | Path, path_enveloping: str | Path) -> None:
-    """Two PNGs, one panel per pose: the regimes' cones and the design's torque directions."""
+def plot_torque_ratios(design: Design, path_fingertip: str | Path | None, path_enveloping: str | Path | None) -> None:
+    """Two PNGs, one panel per pose: the regimes' cones and the design's torque directions (a
+    path of None: that figure is not drawn, so the two can be drawn by different workers)."""
     plt = figures.pyplot()
 
     cfg = CostConfig.from_model(design.model)
@@ -64,6 +65,8 @@ def plot_torque_ratios(design: Design, path_fingertip: str | Path, path_envelopi
     labels = cfg.term_labels()
 
     for kind, path in ((FINGERTIP, path_fingertip), (1, path_enveloping)):
+        if path is None:
+            continue
         idx = np.flatnonzero(ps.kind == kind)
         cols = 4 if len(idx) > 6 else 3
         rows = math.ceil(len(idx) / cols)

@@ -9,7 +9,10 @@ must resolve in the finished output folder; images are checked here, links by th
 
 from __future__ import annotations
 
+from functools import partial
+
 from .. import atomic
+from ..parallel import run_jobs
 from . import sections as s
 from .asbuilt import asbuilt_section, printing_section
 from .assembly_steps import joint_assembly_blocks
@@ -54,8 +57,10 @@ def write_report(ctx) -> list[str]:
     design = ctx.designs["snap"]
     img = ctx.out / "img"
     img.mkdir(exist_ok=True)
-    plot_torque_ratios(design, img / "torque-fingertip.png", img / "torque-enveloping.png")
-    draw_finger_sketch(design, img / "finger-sketch.png")
+    # The figures are independent of each other: drawn on the workers.
+    run_jobs([partial(plot_torque_ratios, design, None, img / "torque-enveloping.png"),
+              partial(plot_torque_ratios, design, img / "torque-fingertip.png", None),
+              partial(draw_finger_sketch, design, img / "finger-sketch.png")])
     files = ["img/torque-fingertip.png", "img/torque-enveloping.png", "img/finger-sketch.png"]
     glbs = glb_files(ctx.results["build"].files)
     if glbs:
