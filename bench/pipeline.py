@@ -1,10 +1,20 @@
 """The whole pipeline on templates/default.toml with the default budget and no cache.
 
 Prints each stage's wall and CPU time (CPU of this process and of its finished worker
-processes), then one JSON line with ``wall_s``, ``cpu_s``, ``S_final`` (S after snapping),
-``coverage`` (paper object space and household set) and ``stages``. The machine may be shared, so
-the run also times a fixed single-threaded numpy workload (``reference_s``, before and after the
-pipeline): compare ``wall_s / reference_s`` between machines or runs rather than raw seconds.
+processes; a background stage's own worker CPU), then one JSON line with ``wall_s``, ``cpu_s``,
+``S_final`` (S after snapping), ``coverage`` (paper object space and household set), ``stages``
+and the peak memory (``peak_rss_mb``: the largest resident set of this process and of any one
+worker).
+
+The machine may be shared, so the run also times a fixed CPU reference in the same run, before
+and after the pipeline: ``reference_s``, one fixed single-threaded workload (sorting,
+element-wise numpy, a Python loop) run on both cores at once (two forked processes, like the
+pipeline's busiest stages), and the load average. ``reference_idle_s`` is the same workload
+measured on this 2-core machine with nothing else running (a constant, see REFERENCE_IDLE_S);
+``slowdown`` = min(reference_s) / reference_idle_s says how much the other jobs slowed this
+run, and ``wall_s_load_normalised`` = wall_s / slowdown estimates the wall time on idle cores.
+It is an estimate (the reference samples the load only before and after): compare the raw
+``wall_s`` and ``cpu_s`` too.
 
 Usage: python bench/pipeline.py [--template templates/default.toml] [--budget-s DEFAULT] [--seed 0]
 """
@@ -13,6 +23,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing as mp
+import os
 import resource
 import shutil
 import tempfile
@@ -33,7 +45,12 @@ def cpu_s() -> float:
     return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
 
 
-def reference_s() -> float:
+#: reference_s on this 2-core machine with nothing else running (load average < 0.3), measured
+#: 2026-12-15 (the best of repeated runs).
+REFERENCE_IDLE_S = 0.145
+
+
+def _workload() -> float:
     """Wall time of a fixed single-threaded workload (no BLAS: sorting, element-wise numpy and a
     Python loop, like the pipeline's own mix)."""
     rng = np.random.default_rng(0)
@@ -46,6 +63,16 @@ def reference_s() -> float:
     return time.perf_counter() - t0
 
 
+def _timed(_i: int) -> float:
+    return _workload()
+
+
+def reference_s(cores: int = 2) -> float:
+    """The fixed workload on ``cores`` processes at once: the slower one's wall time (s)."""
+    with mp.get_context("fork").Pool(cores) as pool:
+        return max(pool.map(_timed, range(cores)))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--template", default=str(ROOT / "templates" / "default.toml"))
@@ -53,6 +80,7 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
 
+    load_before = os.getloadavg()
     ref_before = reference_s()
     timings: dict[str, dict] = {}
 
@@ -62,7 +90,9 @@ def main() -> None:
         def start(self, _i: int, _n: int, stage: str) -> None:
             self.stage, self.w0, self.c0 = stage, time.perf_counter(), cpu_s()
 
-        def end(self, _line: str) -> None:
+        def end(self, line: str) -> None:
+            if line.split()[1] != self.stage:  # a background stage recorded later (see below)
+                return
             t = {"wall_s": round(time.perf_counter() - self.w0, 3), "cpu_s": round(cpu_s() - self.c0, 3)}
             timings[self.stage] = t
             print(f"{self.stage:<10} {t['wall_s']:7.2f} s wall  {t['cpu_s']:7.2f} s CPU", flush=True)
@@ -70,27 +100,42 @@ def main() -> None:
     work = Path(tempfile.mkdtemp(prefix="cadgen-bench-"))
     try:
         w0, c0 = time.perf_counter(), cpu_s()
-        pipeline.run_pipeline(args.template, work / "out", budget_s=args.budget_s, seed=args.seed,
-                              reporter=Timer())
+        records = pipeline.run_pipeline(args.template, work / "out", budget_s=args.budget_s, seed=args.seed,
+                                        reporter=Timer())
         wall, cpu = time.perf_counter() - w0, cpu_s() - c0
+        load_during = os.getloadavg()
+        for r in records:
+            if r.background_cpu_s is not None:  # wall from its start to its last job's end
+                timings[r.name] = {"wall_s": round(r.seconds, 3), "cpu_s": round(r.background_cpu_s, 3),
+                                   "background": True}
+                print(f"{r.name:<10} {r.seconds:7.2f} s wall  {r.background_cpu_s:7.2f} s CPU"
+                      "  (in the background, beside the stages after it)", flush=True)
         doc = json.loads((work / "out" / "design.json").read_text())
     finally:
         shutil.rmtree(work, ignore_errors=True)
     ref_after = reference_s()
     cov = doc["dimensions"]["coverage"]
     ref = min(ref_before, ref_after)
+    slowdown = ref / REFERENCE_IDLE_S
+    kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     result = {
         "template": Path(args.template).name, "budget_s": args.budget_s, "seed": args.seed,
         "evaluations": doc["provenance"]["evaluations_budget"],
         "wall_s": round(wall, 2), "cpu_s": round(cpu, 2),
-        "reference_s": [round(ref_before, 3), round(ref_after, 3)],
+        "reference_s": [round(ref_before, 3), round(ref_after, 3)], "reference_idle_s": REFERENCE_IDLE_S,
+        "slowdown": round(slowdown, 3), "wall_s_load_normalised": round(wall / max(slowdown, 1.0), 2),
+        "load_average_1_5_15": {"before": [round(v, 2) for v in load_before],
+                                "at_end": [round(v, 2) for v in load_during]},
         "wall_over_reference": round(wall / ref, 2), "cpu_over_reference": round(cpu / ref, 2),
+        "peak_rss_mb": {"main": round(kib[0] / 1024, 1), "largest_worker": round(kib[1] / 1024, 1)},
         "S_final": doc["snap"]["cost_after"]["S"], "S_kinetics": doc["kinetics"]["cost"]["S"],
         "coverage": {"paper": [cov["paper"]["enveloped"], cov["paper"]["total"]],
                      "household": [cov["household"]["enveloped"], cov["household"]["total"]]},
         "stages": timings,
     }
-    print(f"total      {wall:7.2f} s wall  {cpu:7.2f} s CPU; reference workload {ref:.3f} s; "
+    print(f"total      {wall:7.2f} s wall  {cpu:7.2f} s CPU; reference {ref:.3f} s (idle {REFERENCE_IDLE_S} s: "
+          f"slowdown x{slowdown:.2f}, load-normalised wall {result['wall_s_load_normalised']:.1f} s); "
+          f"load {load_before[0]:.1f} -> {load_during[0]:.1f}; peak RSS {result['peak_rss_mb']} MB; "
           f"S {result['S_final']:.4g}; coverage {result['coverage']}")
     print(json.dumps(result))
 
