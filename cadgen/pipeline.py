@@ -79,6 +79,9 @@ class StageContext:
     results: dict[str, JsonRecord] = field(default_factory=dict)  # stage -> its record
     designs: dict[str, Design] = field(default_factory=dict)  # stage -> its design
     assembly: Assembly | None = None  # built once by the build stage, handed to the bom stage
+    #: files a stage left to be written in the background (cadgen.parallel.Background), joined
+    #: before a stage that reads everything (the report) and before the output is committed
+    drawing: list = field(default_factory=list)
     prices: PriceList | None = None  # the user's price file (--prices), for the bom stage
     #: stage -> a string of its inputs besides the upstream design (e.g. the price file's hash)
     extra_inputs: dict[str, str] = field(default_factory=dict)
@@ -183,6 +186,10 @@ def run_pipeline(template: str | Path, out_dir: str | Path, *, budget_s: float =
         close(stage, i, key, result, files, handle.wall_s, False,
               f"({handle.wall_s:.1f} s, beside the stages after it)", handle.cpu_s)
 
+    def join_drawing() -> None:
+        while ctx.drawing:
+            ctx.drawing.pop(0).results()
+
     def close(stage, i, key, result, files, seconds, reused, timing, background_cpu_s=None) -> None:
         ctx.results[stage] = result
         st = stages.BY_NAME[stage]
@@ -202,6 +209,8 @@ def run_pipeline(template: str | Path, out_dir: str | Path, *, budget_s: float =
             # A stage that reads a background stage's result waits for it first.
             for name in [n for n in pending if n in getattr(st, "reads", STAGES)]:
                 finish(name)
+            if not hasattr(st, "reads"):
+                join_drawing()
             if reporter is not None:
                 reporter.start(i, len(STAGES), stage)
             t0 = time.perf_counter()
@@ -235,6 +244,7 @@ def run_pipeline(template: str | Path, out_dir: str | Path, *, budget_s: float =
                   f"({time.perf_counter() - t0:.1f} s)")
         for name in list(pending):
             finish(name)
+        join_drawing()
         stages.write_design_files(ctx, records)
         target.commit()
         return records
@@ -246,7 +256,7 @@ def run_pipeline(template: str | Path, out_dir: str | Path, *, budget_s: float =
         target.rollback()
         raise
     finally:
-        for *_where, handle in pending.values():
+        for handle in [h for *_where, h in pending.values()] + ctx.drawing:
             handle.close()
         for s, h in old_handlers.items():
             signal.signal(s, h)

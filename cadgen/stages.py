@@ -29,7 +29,7 @@ from .kinetics.behaviour import behaviour_report
 from .kinetics.cost import closing_force_window, evaluate_design
 from .optimize.engine import minimize
 from .optimize.kinetic import optimize_kinetics
-from .parallel import Background, map_ordered
+from .parallel import Background, run_jobs
 from .parts import assemble, knuckle_radius_mm, with_buildable_bounds
 from .parts.buildable import require_buildable
 from .parts.snap import snap_design
@@ -89,12 +89,6 @@ def _coverage_summary(design: Design) -> dict:
     }
 
 
-def _call_and_keep_json(job):
-    """Run a job in a worker; return its result if it is plain data (plots return paths)."""
-    out = job()
-    return out if isinstance(out, dict) else None
-
-
 def _simulate_one(design: Design, img: Path, obj: str | None):
     """One closing simulation with its two plots (runs in a worker process)."""
     label = "free" if obj is None else obj.replace(":", "")
@@ -111,7 +105,8 @@ def _simulate_one(design: Design, img: Path, obj: str | None):
 class Stage(Protocol):
     """One pipeline stage: compute it, or restore it from its cached record, and say what it did.
 
-    Optional: ``reads`` (the stages whose results it uses; default all before it) and
+    Optional: ``reads`` (the stages whose results it uses; default all before it, and every file
+    still being drawn in the background, ``ctx.drawing``) and
     ``background`` (then ``start(ctx)`` returns a :class:`cadgen.parallel.Background` and
     ``finish(ctx, handle)`` the record and files, as ``run`` would)."""
 
@@ -148,11 +143,11 @@ class DimensionsStage(_DesignStage):
         ctx.designs["dimensions"] = design
         (ctx.out / "img").mkdir(exist_ok=True)
         house = _household()
-        # Coverage maps and summaries are independent: spread over the workers.
-        jobs = [partial(plot_coverage, design, ctx.out / "img" / "coverage.png", house),
-                partial(plot_coverage, start, ctx.out / "img" / "coverage-start.png", house),
-                partial(_coverage_summary, start), partial(_coverage_summary, design)]
-        *_plots, coverage_start, coverage = map_ordered(_call_and_keep_json, jobs)
+        # Only the report shows the coverage maps: they are drawn in the background, beside the
+        # summaries and the stages after this one (ctx.drawing, joined before the report).
+        ctx.drawing.append(Background([partial(plot_coverage, design, ctx.out / "img" / "coverage.png", house),
+                                       partial(plot_coverage, start, ctx.out / "img" / "coverage-start.png", house)]))
+        coverage_start, coverage = run_jobs([partial(_coverage_summary, start), partial(_coverage_summary, design)])
         names = ("L0", "w0", "L1", "w1", "L2", "w2")
         record = DimensionsResult(
             start=dict(zip(names, start.dimension_vector())),
@@ -171,6 +166,7 @@ class DimensionsStage(_DesignStage):
 
 class KineticsStage(_DesignStage):
     name, result_type = "kinetics", KineticsResult
+    reads = ("dimensions",)
 
     def run(self, ctx) -> tuple[KineticsResult, list[str]]:
         start = with_buildable_bounds(ctx.designs["dimensions"])
@@ -192,6 +188,7 @@ class KineticsStage(_DesignStage):
 
 class SnapStage(_DesignStage):
     name, result_type = "snap", SnapStageResult
+    reads = ("kinetics",)
 
     def run(self, ctx) -> tuple[SnapStageResult, list[str]]:
         before = ctx.designs["kinetics"]
@@ -228,6 +225,7 @@ class SimulateStage(_NothingToRestore):
 
     name, result_type = "simulate", SimulateResult
     background = True
+    reads = ("snap",)
 
     def start(self, ctx) -> Background:
         design = ctx.designs["snap"]
