@@ -435,12 +435,15 @@ def post_section(ex: Exit, tendon_d_mm: float) -> CrossSection:
     return _disc(ex.centre, ex.radius_mm - tendon_d_mm / 2, POST_SEGMENTS)
 
 
-def outline_ray_length(outline: CrossSection, joint=None, keep_out_mm: float = 0.0):
+def outline_ray_length(outline: CrossSection, joint=None, keep_out_mm: float = 0.0, *,
+                       reach_mm: float | None = None):
     """``ray_length`` for :func:`exit_region`: distance from p along u to where the ray first
     leaves ``outline`` (the part's section before cuts), plus FAN_OVERRUN_MM; and at least to the
-    foot of the ``joint`` on the ray (the free span runs to the joint's mandrel, so any of the
-    part's own material between the exit and the joint would be in its way), but never into the
-    disc of ``keep_out_mm`` about the joint (the mandrel, with the fan's half-width)."""
+    foot of the ``joint`` on the ray and, with ``reach_mm``, on to where the ray meets the circle
+    of that radius about the joint (the orbit of the span's other end: the free span runs past the
+    mandrel to the neighbouring part, so any of this part's material along the way, such as a
+    bar's face beyond the mandrel's slot, would be in its way), but never into the disc of
+    ``keep_out_mm`` about the joint (the mandrel, with the fan's half-width)."""
 
     paths = [MplPath(np.asarray(poly)) for poly in outline.to_polygons() if len(poly) >= 3]
     steps = np.arange(0.0, FAN_MAX_MM, 0.05)
@@ -458,6 +461,11 @@ def outline_ray_length(outline: CrossSection, joint=None, keep_out_mm: float = 0
         foot = float(rel @ np.asarray(u, float))
         length = max(first, foot)
         miss2 = float(rel @ rel) - foot * foot
+        if reach_mm is not None and reach_mm ** 2 > miss2:
+            half = math.sqrt(reach_mm ** 2 - miss2)
+            hits = [s for s in (foot - half, foot + half) if s > 0.0]
+            if hits:
+                length = max(length, min(min(hits) + FAN_OVERRUN_MM, FAN_MAX_MM))
         if miss2 < keep_out_mm ** 2:  # the ray heads into the keep-out disc: stop at its edge
             length = min(length, max(foot - math.sqrt(keep_out_mm ** 2 - miss2), 0.0))
         return length
@@ -477,15 +485,17 @@ def exit_cuts(exits_: list[Exit], bores: list[CrossSection], *, design: Design, 
               outline: CrossSection, joints: list):
     """The flexor's empty space in one part (Manifold): the 2D ``bores`` and every exit's band and
     fan, extruded over the slot height about the flexor plane ``z_mm``. ``joints``: per exit the
-    (x, y, mandrel radius) of its joint; the fan's rays are cut at least to the joint's foot but
-    stop short of the mandrel."""
+    (x, y, mandrel radius, reach) of its joint, ``reach`` the distance from the joint of the span's
+    other end (the routing point on the neighbouring part); the fan's rays are cut through this
+    part's material up to that distance but stop short of the mandrel."""
     fab = design.fabrication
     channel_r = (fab.tendon_diameter_mm + fab.channel_clearance_mm) / 2
     half_d = fab.tendon_diameter_mm / 2
     regions = list(bores) + [exit_region(ex, channel_r=channel_r, clearance_mm=fab.channel_clearance_mm,
                                          ray_length=outline_ray_length(outline, (jx, jy),
-                                                                       r - half_d + channel_r + FAN_KEEP_OUT_MM))
-                             for ex, (jx, jy, r) in zip(exits_, joints)]
+                                                                       r - half_d + channel_r + FAN_KEEP_OUT_MM,
+                                                                       reach_mm=reach))
+                             for ex, (jx, jy, r, reach) in zip(exits_, joints)]
     return _prism(CrossSection.batch_boolean(regions, OpType.Add), z_mm - slot_mm / 2, z_mm + slot_mm / 2)
 
 

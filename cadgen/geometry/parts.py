@@ -300,6 +300,15 @@ def flexor_exits(design: Design, geo: Geometry):
     return exits(design, palm_x_limits=palm_flexor_limits(design, geo))
 
 
+def _reach(design: Design, name: str) -> float:
+    """Distance from the joint its free span crosses of the span's other end (mm): t0 <-> t1 about
+    J1, t2 <-> t3 about J2 (the other end's orbit as the joint turns)."""
+    r, d = design.routing, design.dimensions
+    other = {"t0": (d.proximal_length_mm + r.t1_mm[0], r.t1_mm[1]), "t1": r.t0_mm,
+             "t2": (d.distal_length_mm + r.t3_mm[0], r.t3_mm[1]), "t3": r.t2_mm}[name]
+    return math.hypot(*other)
+
+
 def _post_half_height(design: Design, geo: Geometry) -> float:
     """Half-height of an exit post about the flexor plane: the slot plus a wall above and below."""
     return geo.lay.slot_mm / 2 + design.fabrication.min_wall_mm
@@ -353,7 +362,8 @@ def proximal_link(design: Design, hw: Hardware) -> Manifold:
     body = _clip_z(body, geo.lay.width_mm / 2)
     outline = body.slice(zf) - f.circle(L1, 0.0, geo.cut_r)
     cuts = [exit_cuts([ex["t1"], ex["t2"]], [bore_between(ex["t1"], ex["t2"], design=design)], design=design,
-                      z_mm=zf, slot_mm=geo.lay.slot_mm, outline=outline, joints=[(0.0, 0.0, design.mandrels.r1_mm), (L1, 0.0, design.mandrels.r2_mm)])]
+                      z_mm=zf, slot_mm=geo.lay.slot_mm, outline=outline, joints=[(0.0, 0.0, design.mandrels.r1_mm, _reach(design, "t1")),
+                              (L1, 0.0, design.mandrels.r2_mm, _reach(design, "t2"))])]
     for (q0, q1) in (aux_ext, aux_con):
         cuts.append(f.channel(q0 - (q1 - q0) / np.linalg.norm(q1 - q0) * 0.6, q1 + (q1 - q0) / np.linalg.norm(q1 - q0) * 2.0,
                               geo.channel_r, 1.0, flare_end=False))
@@ -467,7 +477,7 @@ def distal_link(design: Design, hw: Hardware) -> Manifold:
     cuts = [_in_flexor_plane(geo, Manifold.batch_boolean(knot, OpType.Add)),
             exit_cuts([ex3], [bore_from(ex3, ROUTE_LEAD_MM + 0.5, design=design)], design=design, z_mm=zf,
                       slot_mm=geo.lay.slot_mm, outline=_clip_z(body, geo.lay.width_mm / 2).slice(zf),
-                      joints=[(0.0, 0.0, design.mandrels.r2_mm)])]
+                      joints=[(0.0, 0.0, design.mandrels.r2_mm, _reach(design, "t3"))])]
     # Extensor (outer, y = -r2) and constraint (inner, y = +rc) tie-offs in the aux plane: a
     # walled bore, then its flare as the knot seat, flat in the aux plane and open to the side.
     for q0, q1 in distal_ties(design, geo):
@@ -527,7 +537,7 @@ def _palm_right_joint(design: Design, hw: Hardware, geo: Geometry, j1: float, h0
     run = (p0[1] - bottom + 1.0) / max(g0[1], 1e-6)
     bar = f.prism(f.rect(-(j1 - geo.e_palm), j1 - geo.e_palm, bottom, h0), -zp, zp)
     cuts = [exit_cuts([ex0], [bore_from(ex0, run, design=design)], design=design, z_mm=zf,
-                      slot_mm=lay.slot_mm, outline=(solid + bar).slice(zf), joints=[(j1, 0.0, m.r1_mm)])]
+                      slot_mm=lay.slot_mm, outline=(solid + bar).slice(zf), joints=[(j1, 0.0, m.r1_mm, _reach(design, "t0"))])]
     # Mandrel slots and the pin's blind hole.
     (_, t1max), _ = joint_ranges(design)
     cuts.append(_mandrel_cuts(design, geo, j1, m.r1_mm, _inner_sector(t1max)))
