@@ -3,12 +3,14 @@
 Two tools:
 
 * :class:`RowPool` evaluates a batched row function (an (N, d) array in, one value per row
-  out, for the objective and the violation of a search) over a batch split into chunks. The
-  split depends on N only (:func:`chunk_bounds`), never on the number of workers, and with one
-  worker the same chunks are evaluated one after the other, so a search gives byte-identical
-  results on any number of workers.
+  out, for the objective and the violation of a search) over a batch split into chunks: this
+  process takes the first, forked workers the others. The split depends on N only
+  (:func:`chunk_bounds`), never on the number of workers, and with one worker the same chunks
+  are evaluated one after the other, so a search gives byte-identical results on any number of
+  workers.
 * :func:`map_ordered` runs independent jobs (e.g. simulations) in forked workers and returns
   their results in job order (:func:`run_jobs` for argument-less jobs).
+* :class:`Background` runs jobs in one forked process while this process does other work.
 
 Workers are forked, so they inherit the functions (closures included) instead of receiving
 them pickled; only arrays and results cross the process boundary. The number of workers is
@@ -87,7 +89,8 @@ class RowPool:
         if self.workers > 1:
             _FORKED.append(self.fn)
             self._index = len(_FORKED) - 1
-            self._pool = mp.get_context("fork").Pool(self.workers, initializer=_worker_init)
+            # This process evaluates the first chunk itself: one worker fewer.
+            self._pool = mp.get_context("fork").Pool(self.workers - 1, initializer=_worker_init)
         return self
 
     def __exit__(self, *exc) -> None:
@@ -105,7 +108,9 @@ class RowPool:
         if self._pool is None or len(parts) == 1:
             results = [self.fn(p) for p in parts]
         else:
-            results = self._pool.map(_call_forked, [(self._index, p) for p in parts])
+            rest = self._pool.map_async(_call_forked, [(self._index, p) for p in parts[1:]])
+            first = self.fn(parts[0])
+            results = [first, *rest.get()]
         return tuple(np.concatenate([np.asarray(r[k], dtype=float) for r in results])
                      for k in range(len(results[0])))
 
@@ -138,36 +143,32 @@ def _cpu_s() -> float:
 
 
 class Background:
-    """Jobs that run on forked workers while this process carries on with other work.
+    """Jobs that run in one forked process while this process carries on with other work.
 
-    ``results()`` waits for them and returns their results in job order; ``wall_s`` and
-    ``cpu_s`` are then the time from the start to the last job's end and the CPU the jobs used.
-    This process keeps working, so the jobs get one worker less than :func:`default_workers`;
-    with a single worker (or inside a worker) they run at once, here. Use as a context manager,
-    so that an error or an interrupt stops the workers."""
+    ``results()`` waits for them and returns their results in job order (or raises the first
+    job's error); ``wall_s`` and ``cpu_s`` are then the time from the start to the last job's end
+    and the CPU the jobs used. This process keeps working, so the jobs get one process of the
+    :func:`default_workers`; with a single worker (or inside a worker) they run at once, here.
+    The process is a plain fork with a pipe (no pool): a pool's helper threads, alive while this
+    process forks other workers, can leave those workers a lock that is never released. Use as a
+    context manager, so that an error or an interrupt stops the process."""
 
     def __init__(self, jobs: Sequence[Callable], workers: int | None = None):
         self._jobs = list(jobs)
-        workers = (default_workers() if workers is None else max(int(workers), 1)) - 1
-        self._pool = self._async = self._index = None
+        workers = default_workers() if workers is None else max(int(workers), 1)
+        self._proc = self._conn = None
         self._t0 = time.perf_counter()
         self.wall_s = self.cpu_s = 0.0
-        if workers < 1 or mp.current_process().daemon or not self._jobs:
+        if workers < 2 or mp.current_process().daemon or not self._jobs:
             c0 = _cpu_s()
             self._results = [job() for job in self._jobs]
             self.wall_s, self.cpu_s = time.perf_counter() - self._t0, _cpu_s() - c0
             return
-        jobs_ = self._jobs
-
-        def timed(i):
-            c0 = _cpu_s()
-            out = jobs_[i]()
-            return out, time.perf_counter(), _cpu_s() - c0
-
-        _FORKED.append(timed)
-        self._index = len(_FORKED) - 1
-        self._pool = mp.get_context("fork").Pool(min(workers, len(jobs_)), initializer=_worker_init)
-        self._async = self._pool.map_async(_call_forked, [(self._index, i) for i in range(len(jobs_))], chunksize=1)
+        ctx = mp.get_context("fork")
+        self._conn, child = ctx.Pipe(duplex=False)
+        self._proc = ctx.Process(target=_background_main, args=(self._jobs, child), daemon=True)
+        self._proc.start()
+        child.close()
 
     def __enter__(self) -> "Background":
         return self
@@ -176,18 +177,45 @@ class Background:
         self.close()
 
     def results(self) -> list:
-        if self._async is not None:
-            timed = self._async.get()
-            self._results = [r for r, _end, _cpu in timed]
-            self.wall_s = max(end for _r, end, _cpu in timed) - self._t0
-            self.cpu_s = sum(cpu for _r, _end, cpu in timed)
-            self._async = None
-            self.close()
+        if self._proc is not None:
+            try:
+                ok, payload = self._conn.recv()
+            except EOFError:
+                raise RuntimeError(f"background worker ended without a result (exit code "
+                                   f"{self._proc.exitcode})") from None
+            finally:
+                self.close()
+            if not ok:
+                raise payload
+            self._results = [r for r, _end, _cpu in payload]
+            self.wall_s = max(end for _r, end, _cpu in payload) - self._t0
+            self.cpu_s = sum(cpu for _r, _end, cpu in payload)
         return self._results
 
     def close(self) -> None:
-        if self._pool is not None:
-            self._pool.terminate()
-            self._pool.join()
-            self._pool = None
-            _FORKED[self._index] = None
+        if self._proc is not None:
+            if self._proc.is_alive():
+                self._proc.terminate()
+            self._proc.join()
+            self._conn.close()
+            self._proc = self._conn = None
+
+
+def _background_main(jobs: list, conn) -> None:
+    """A Background's process: run the jobs in order, send (True, [(result, end, cpu)]) or
+    (False, the first error)."""
+    _worker_init()
+    try:
+        out = []
+        for job in jobs:
+            c0 = _cpu_s()
+            result = job()
+            out.append((result, time.perf_counter(), _cpu_s() - c0))
+        message = (True, out)
+    except Exception as exc:  # handed to the parent, which raises it
+        message = (False, exc)
+    try:
+        conn.send(message)
+    except Exception as exc:  # an unpicklable result or error: say what it was
+        conn.send((False, RuntimeError(f"background job result could not be sent: {exc!r}")))
+    conn.close()

@@ -232,7 +232,8 @@ def run_pipeline(template: str | Path, out_dir: str | Path, *, budget_s: float =
                     st.restore(ctx, result)
                 elif getattr(st, "background", False):
                     pending[stage] = (i, key, st.start(ctx))
-                    log(f"[{i}/{len(STAGES)}] {stage:<10} running in the background")
+                    if reporter is not None:  # its summary line follows when it is recorded
+                        reporter.end(f"[{i}/{len(STAGES)}] {stage:<10} running in the background")
                     continue
                 else:
                     result, files = st.run(ctx)
@@ -245,6 +246,7 @@ def run_pipeline(template: str | Path, out_dir: str | Path, *, budget_s: float =
         for name in list(pending):
             finish(name)
         join_drawing()
+        records.sort(key=lambda r: STAGES.index(r.name))  # a background stage ends out of order
         stages.write_design_files(ctx, records)
         target.commit()
         return records

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from cadgen.design import KINETIC_PARAMS, load_design
 from cadgen.kinetics.cost import CostConfig, cndist, cost, design_lengths, dist, evaluate_design
 from cadgen.kinetics.finger import pose_set
-from cadgen.kinetics.tendon import capstan, string_past_disc
+from cadgen.kinetics.tendon import TWO_PI, _sweep, capstan, string_past_disc
 from cadgen.kinetics.torques import contact_torque_direction, joint_torques
 from cadgen.optimize.problems import default_bounds, kinetic_violation
 
@@ -280,3 +280,18 @@ def test_closing_force_window_brackets_the_forces_whose_closing_terms_pass():
     assert worst_closing(window[0] - 0.02 * good.model.f_close_n) >= 1 or window[0] <= 0.2 * 5.4 + 1e-9
     assert worst_closing(window[1] + 0.02 * good.model.f_close_n) >= 1 or window[1] >= 3 * 5.4 - 1e-9
     assert closing_force_window(PAPER) is None  # Table II's closing terms fail at every force 1-16 N
+
+
+def test_sweep_is_np_mod_value_for_value():
+    """The string's sweep angle replaces np.mod(alpha_a - alpha_b, 2 pi) for differences of
+    arctan2 angles: the same float64 values (and signs of zero) on random and special angles."""
+    rng = np.random.default_rng(3)
+    a = np.arctan2(rng.normal(size=200_000), rng.normal(size=200_000))
+    b = np.arctan2(rng.normal(size=200_000), rng.normal(size=200_000))
+    special = np.array([np.pi, -np.pi, 0.0, -0.0, np.nextafter(np.pi, 0), -np.nextafter(np.pi, 0),
+                        1e-300, -1e-300, np.nan])
+    a = np.concatenate([a, np.repeat(special, special.size)])
+    b = np.concatenate([b, np.tile(special, special.size)])
+    ref, new = np.mod(a - b, TWO_PI), _sweep(a - b)
+    assert np.array_equal(ref, new, equal_nan=True)
+    assert np.array_equal(np.signbit(ref), np.signbit(new))

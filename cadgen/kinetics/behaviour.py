@@ -80,7 +80,12 @@ def behaviour_poses(cfg: CostConfig) -> BehaviourPoses:
 
 
 def _unit_margin(numerator, t1, t2):
-    return numerator / np.maximum(np.hypot(t1, t2), 1e-12)
+    return numerator / _norm(t1, t2)
+
+
+def _norm(t1, t2):
+    """|tau|, kept away from 0: the denominator of every margin."""
+    return np.maximum(np.hypot(t1, t2), 1e-12)
 
 
 @dataclass(frozen=True)
@@ -117,10 +122,10 @@ def behaviour_margins(params, lengths, cfg: CostConfig, open_force_n: float = 0.
     # force from 0 to open_force_n while the tendon is paid out (friction reversed: mu -> -mu).
     # The torques are linear in the force, so the two ends of that range cover it.
     def open_margin(o1, o2):
-        return np.minimum(
-            np.min(np.minimum(_unit_margin(o2[:, path] - o1[:, path], o1[:, path], o2[:, path]),
-                              _unit_margin(-o2[:, path], o1[:, path], o2[:, path])), axis=1),
-            np.min(_unit_margin(-o2[:, env], o1[:, env], o2[:, env]), axis=1))
+        a1, a2 = o1[:, path], o2[:, path]
+        n = _norm(a1, a2)
+        on_path = np.min(np.minimum((a2 - a1) / n, -a2 / n), axis=1)
+        return np.minimum(on_path, np.min(_unit_margin(-o2[:, env], o1[:, env], o2[:, env]), axis=1))
 
     back = torques_at(flexor.columns(slice(0, n_path + n_env)), mu=-cfg.mu, arm_correction=arm_correction)
     opens = open_margin(tq.passive1, tq.passive2)
@@ -148,8 +153,8 @@ def behaviour_margins(params, lengths, cfg: CostConfig, open_force_n: float = 0.
     closes = None
     for f in cfg.f_close:
         c1, c2 = tq.moving(f)
-        m = np.min(np.minimum(_unit_margin(c1[:, path] - c2[:, path], c1[:, path], c2[:, path]),
-                              _unit_margin(-c2[:, path], c1[:, path], c2[:, path])), axis=1)
+        n = _norm(c1[:, path], c2[:, path])
+        m = np.min(np.minimum((c1[:, path] - c2[:, path]) / n, -c2[:, path] / n), axis=1)
         closes = m if closes is None else np.minimum(closes, m)
 
     # Enveloping once the proximal link is blocked.

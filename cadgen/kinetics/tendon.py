@@ -60,7 +60,7 @@ def string_past_disc(ax, ay, bx, by, ox, oy, r) -> StringSegment:
     alpha_b = np.arctan2(pby, pbx)
     beta_a = np.arccos(r / d_a)
     beta_b = np.arccos(r / d_b)
-    sweep = np.mod(alpha_a - alpha_b, TWO_PI)
+    sweep = _sweep(alpha_a - alpha_b)
     wrap = sweep - beta_a - beta_b
     wrapped = wrap > 0.0
 
@@ -88,6 +88,13 @@ def string_past_disc(ax, ay, bx, by, ox, oy, r) -> StringSegment:
         ub_x=np.where(wrapped, np.sin(phi_b), ux),
         ub_y=np.where(wrapped, -np.cos(phi_b), uy),
     )
+
+
+def _sweep(diff):
+    """np.mod(diff, 2 pi) for a difference of two arctan2 angles (-2 pi <= diff <= 2 pi), value
+    for value (what fmod and the sign fix of np.mod give there, +0.0 included), at a third of
+    the cost: np.mod is the slowest operation of the string."""
+    return np.where(diff < 0.0, diff + TWO_PI, np.where((diff == 0.0) | (diff == TWO_PI), 0.0, diff))
 
 
 def turn_angle(ux, uy, vx, vy) -> np.ndarray:

@@ -48,8 +48,19 @@ def _colour(model: mujoco.MjModel) -> None:
                 model.geom_rgba[g, :3] = PART_COLOURS[mesh]
 
 
+_GL_HERE: list[bool] = []  # non-empty once this process has made an OpenGL context
+
+
+def forked_renders_safe() -> bool:
+    """May a process forked from this one render? Not once this one has made an OpenGL
+    context: the software rasterizer's threads do not survive a fork, and a child that renders
+    then waits for them forever. So render in workers only while this process never has."""
+    return not _GL_HERE
+
+
 def _render(model: mujoco.MjModel, data: mujoco.MjData, path: Path, *, lookat, distance: float,
             azimuth: float, elevation: float) -> None:
+    _GL_HERE.append(True)
     cam = mujoco.MjvCamera()
     cam.type = mujoco.mjtCamera.mjCAMERA_FREE
     cam.lookat[:] = lookat

@@ -8,8 +8,8 @@ from functools import partial
 from pathlib import Path
 
 from ..design import Design
-from ..parallel import run_jobs
-from .render import grasp_shot, mujoco_shots, render_all, try_shot
+from ..parallel import Background, run_jobs
+from .render import forked_renders_safe, grasp_shot, mujoco_shots, render_all, try_shot
 from .verify import verify_jobs, verify_result, write_verify_json
 
 RENDER_DIR = "render/mujoco"
@@ -22,19 +22,27 @@ def verify_stage(design: Design, out: Path, *, log=print, workers: int | None = 
 
     The force ramps and the pictures that do not need the grasp pose are independent jobs, run
     together on the workers (the pictures last: short jobs fill the end); the grasp picture
-    follows. Where MuJoCo cannot render, :func:`render_all` draws with matplotlib and says so."""
+    follows, in a forked process as well. Once this process has rendered itself, every picture is
+    drawn here (:func:`forked_renders_safe`). Where MuJoCo cannot render, :func:`render_all`
+    draws with matplotlib and says so."""
     xml = out / "gripper.xml"
     renders = out / RENDER_DIR
     renders.mkdir(parents=True, exist_ok=True)
     jobs = verify_jobs(design, xml)
-    shots = mujoco_shots(design, xml, renders)
-    outputs = run_jobs([j.run for j in jobs] + [partial(try_shot, s) for s in shots], workers)
+    shots = [partial(try_shot, s) for s in mujoco_shots(design, xml, renders)]
+    in_workers = forked_renders_safe()
+    outputs = run_jobs([j.run for j in jobs] + (shots if in_workers else []), workers)
     result = verify_result(design, xml, jobs, outputs[:len(jobs)])
     write_verify_json(result, out)
     grasp = result.runs.get("circle60", {}).get("mujoco")
     pose = None if grasp is None else ("circle:60", tuple(math.radians(v) for v in grasp.peak_pose_deg))
-    static = outputs[len(jobs):]
-    grasp_name = None if pose is None or None in static else try_shot(grasp_shot(design, xml, renders, pose))
+    static = outputs[len(jobs):] if in_workers else [shot() for shot in shots]
+    grasp_name = None
+    if pose is not None and None not in static:
+        # In a forked process too, so that this one stays free of OpenGL (see forked_renders_safe).
+        with Background([partial(try_shot, grasp_shot(design, xml, renders, pose))],
+                        workers if in_workers else 1) as drawing:
+            grasp_name = drawing.results()[0]
     if None in static or (pose is not None and grasp_name is None):
         names, how = render_all(design, xml, renders, grasp=pose, log=log)
     else:
