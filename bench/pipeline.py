@@ -45,8 +45,10 @@ def cpu_s() -> float:
     return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
 
 
-#: reference_s on this 2-core machine with nothing else running (load average < 0.3), measured
-#: 2026-12-15 (the best of repeated runs).
+#: The workload on this 2-core machine with nothing else running: 0.144-0.146 s for one process
+#: at load average 0.3 (2026-12-15, 02:45 UTC). The two-process reference was not measured idle
+#: (the machine stayed shared afterwards): the slowdown assumes two idle cores run it as fast as
+#: one does.
 REFERENCE_IDLE_S = 0.145
 
 
