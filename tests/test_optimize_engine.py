@@ -8,6 +8,7 @@ from collections import deque
 import numpy as np
 import pytest
 
+from cadgen.optimize import engine
 from cadgen.optimize.engine import (BUDGET, CONVERGED, POLISH_MAX_ITER, STALLED, Problem, _improves,
                                     _restart_stop, minimize)
 
@@ -64,17 +65,18 @@ def test_restart_stop_reasons():
     assert _restart_stop(sigma=0.1, D=np.ones(2), window=short, f_gen=f, **kw) is None
 
 
-def test_polish_is_capped():
+def test_polish_is_capped(monkeypatch):
     # 16-D Rosenbrock: the polish batches (2d = 32 rows) stay within POLISH_MAX_ITER per restart.
-    base = rosenbrock(16)
+    # Batches are counted where the search hands them out (the objective sees chunks of them).
     sizes = []
+    evaluate = engine._Tracker.evaluate
 
-    def counted(X):
-        sizes.append(len(X))
-        return base.objective(X)
+    def counted(self, U):
+        sizes.append(len(np.atleast_2d(U)))
+        return evaluate(self, U)
 
-    prob = Problem(base.names, base.lower, base.upper, counted)
-    res = minimize(prob, max_evals=60_000, seed=0)
+    monkeypatch.setattr(engine._Tracker, "evaluate", counted)
+    res = minimize(rosenbrock(16), max_evals=60_000, seed=0)
     polish = sum(1 for n in sizes if n == 32)
     assert polish <= POLISH_MAX_ITER * (len(res.restarts) + 1)
     assert res.fun < 1e-8
