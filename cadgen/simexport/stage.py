@@ -20,23 +20,24 @@ def verify_stage(design: Design, out: Path, *, log=print, workers: int | None = 
     (assembly open, closed, grasping the 60 mm cylinder at the MuJoCo run's peak pose, each
     part) into ``out``/render/mujoco/; returns (JSON data, files relative to ``out``).
 
-    The force ramps and the pictures that do not need the grasp pose are independent jobs, run
-    together on the workers (the pictures last: short jobs fill the end); the grasp picture
-    follows, in a forked process as well. Once this process has rendered itself, every picture is
+    The force ramps and the pictures that do not need the grasp pose (one job) run together on
+    the workers; the grasp picture follows, in a forked process as well. Once this process has rendered itself, every picture is
     drawn here (:func:`forked_renders_safe`). Where MuJoCo cannot render, :func:`render_all`
     draws with matplotlib and says so."""
     xml = out / "gripper.xml"
     renders = out / RENDER_DIR
     renders.mkdir(parents=True, exist_ok=True)
     jobs = verify_jobs(design, xml)
-    shots = [partial(try_shot, s) for s in mujoco_shots(design, xml, renders)]
+    shots = partial(_draw_all, mujoco_shots(design, xml, renders))
     in_workers = forked_renders_safe()
-    outputs = run_jobs([j.run for j in jobs] + (shots if in_workers else []), workers)
-    result = verify_result(design, xml, jobs, outputs[:len(jobs)])
+    # The pictures are one job (first: it is the longest), so that only one process renders at
+    # a time: each renderer holds some 270 MB.
+    outputs = run_jobs(([shots] if in_workers else []) + [j.run for j in jobs], workers)
+    static = outputs.pop(0) if in_workers else shots()
+    result = verify_result(design, xml, jobs, outputs)
     write_verify_json(result, out)
     grasp = result.runs.get("circle60", {}).get("mujoco")
     pose = None if grasp is None else ("circle:60", tuple(math.radians(v) for v in grasp.peak_pose_deg))
-    static = outputs[len(jobs):] if in_workers else [shot() for shot in shots]
     grasp_name = None
     if pose is not None and None not in static:
         # In a forked process too, so that this one stays free of OpenGL (see forked_renders_safe).
@@ -49,3 +50,8 @@ def verify_stage(design: Design, out: Path, *, log=print, workers: int | None = 
         names, how = [*static[:2], *([grasp_name] if grasp_name else []), *static[2:]], "mujoco"
     data = {**result.to_json(), "renderer": how}
     return data, ["verify.json", *(f"{RENDER_DIR}/{n}" for n in names)]
+
+
+def _draw_all(shots) -> list:
+    """The pictures one after the other: their names, None where one could not be drawn."""
+    return [try_shot(shot) for shot in shots]
