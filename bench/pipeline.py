@@ -4,7 +4,8 @@ Prints each stage's wall and CPU time (CPU of this process and of its finished w
 processes; a background stage's own worker CPU), then one JSON line with ``wall_s``, ``cpu_s``,
 ``S_final`` (S after snapping), ``coverage`` (paper object space and household set), ``stages``
 and the peak memory (``peak_rss_mb``: the largest resident set of this process and of any one
-worker).
+worker; ``peak_pss_total_mb``: the largest sum over this process and all its workers at one
+moment, shared pages counted once, sampled every 0.1 s).
 
 The machine may be shared, so the run also times a fixed CPU reference in the same run, before
 and after the pipeline: ``reference_s``, one fixed single-threaded workload (sorting,
@@ -75,6 +76,37 @@ def reference_s(cores: int = 2) -> float:
         return max(pool.map(_timed, range(cores)))
 
 
+def _tree(pid: int) -> list[int]:
+    out = [pid]
+    try:
+        for task in os.listdir(f"/proc/{pid}/task"):
+            with open(f"/proc/{pid}/task/{task}/children") as f:
+                for child in f.read().split():
+                    out += _tree(int(child))
+    except OSError:
+        pass
+    return out
+
+
+def _sample_pss(root: int, stop, conn) -> None:
+    """Sum the proportional set size (PSS: shared pages split between their users) of ``root``
+    and its descendants every 0.1 s until ``stop`` is set; send the peak (MB). Linux only."""
+    me, peak = os.getpid(), 0.0
+    while not stop.is_set():
+        total = 0.0
+        for pid in _tree(root):
+            if pid == me:
+                continue
+            try:
+                with open(f"/proc/{pid}/smaps_rollup") as f:
+                    total += sum(int(line.split()[1]) for line in f if line.startswith("Pss:")) / 1024
+            except OSError:
+                pass
+        peak = max(peak, total)
+        stop.wait(0.1)
+    conn.send(peak)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--template", default=str(ROOT / "templates" / "default.toml"))
@@ -100,6 +132,12 @@ def main() -> None:
             print(f"{self.stage:<10} {t['wall_s']:7.2f} s wall  {t['cpu_s']:7.2f} s CPU", flush=True)
 
     work = Path(tempfile.mkdtemp(prefix="cadgen-bench-"))
+    # A separate process samples the memory of the whole process tree (no thread in this one:
+    # the pipeline forks its workers from it).
+    fork = mp.get_context("fork")
+    stop, (recv, send) = fork.Event(), fork.Pipe(duplex=False)
+    sampler = fork.Process(target=_sample_pss, args=(os.getpid(), stop, send), daemon=True)
+    sampler.start()
     try:
         w0, c0 = time.perf_counter(), cpu_s()
         records = pipeline.run_pipeline(args.template, work / "out", budget_s=args.budget_s, seed=args.seed,
@@ -115,6 +153,9 @@ def main() -> None:
         doc = json.loads((work / "out" / "design.json").read_text())
     finally:
         shutil.rmtree(work, ignore_errors=True)
+    stop.set()
+    peak_pss = recv.recv() or None  # 0: no /proc to read
+    sampler.join()
     ref_after = reference_s()
     cov = doc["dimensions"]["coverage"]
     ref = min(ref_before, ref_after)
@@ -130,6 +171,7 @@ def main() -> None:
                                 "at_end": [round(v, 2) for v in load_during]},
         "wall_over_reference": round(wall / ref, 2), "cpu_over_reference": round(cpu / ref, 2),
         "peak_rss_mb": {"main": round(kib[0] / 1024, 1), "largest_worker": round(kib[1] / 1024, 1)},
+        "peak_pss_total_mb": None if peak_pss is None else round(peak_pss, 1),
         "S_final": doc["snap"]["cost_after"]["S"], "S_kinetics": doc["kinetics"]["cost"]["S"],
         "coverage": {"paper": [cov["paper"]["enveloped"], cov["paper"]["total"]],
                      "household": [cov["household"]["enveloped"], cov["household"]["total"]]},
@@ -137,7 +179,8 @@ def main() -> None:
     }
     print(f"total      {wall:7.2f} s wall  {cpu:7.2f} s CPU; reference {ref:.3f} s (idle {REFERENCE_IDLE_S} s: "
           f"slowdown x{slowdown:.2f}, load-normalised wall {result['wall_s_load_normalised']:.1f} s); "
-          f"load {load_before[0]:.1f} -> {load_during[0]:.1f}; peak RSS {result['peak_rss_mb']} MB; "
+          f"load {load_before[0]:.1f} -> {load_during[0]:.1f}; peak RSS {result['peak_rss_mb']} MB, "
+          f"all processes together (PSS) {result['peak_pss_total_mb']} MB; "
           f"S {result['S_final']:.4g}; coverage {result['coverage']}")
     print(json.dumps(result))
 
