@@ -286,7 +286,9 @@ class VerifyStage(_NothingToRestore):
     """MuJoCo loads the build's gripper.xml and runs slow force ramps beside the quasi-static model."""
 
     name, result_type = "verify", VerifyStageResult
-    reads = ("snap", "build")
+    # Not the simulation's result, but its worker must be done: verify's renderer holds ~270 MB,
+    # and all of them at once would take the pipeline over 500 MB.
+    reads = ("snap", "build", "simulate")
 
     def run(self, ctx) -> tuple[VerifyStageResult, list[str]]:
         data, files = verify_stage(ctx.designs["snap"], ctx.out, log=lambda _line: None)
