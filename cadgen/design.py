@@ -149,6 +149,8 @@ class Behaviour:
     no_snap_through: bool = spec(False, doc="also require a holding force that rises over the stroke")
     open_force_n: float = spec(1.0, check=_between(0.0, 1000.0),
                                doc="the finger must open fully while the tendon force is at most this")
+    envelop_force_margin: float = spec(0.15, check=_between(0.0, 0.9),
+                                       doc="the finger must envelop at (1 - this) x model.f_envel_n")
 
 
 @dataclass(frozen=True)
@@ -221,6 +223,42 @@ class ActuatorSettings:
                              doc="hole pattern of the bracket's robot mounting face")
 
 
+#: The approach depth choices besides a depth in mm (docs/dimensions.md, "Depth bands").
+DEPTH_CHOICES: tuple[str, ...] = ("free", "palm")
+MESH_UNITS: tuple[str, ...] = ("mm", "cm", "m", "in")
+DepthChoice = str | float  # one of DEPTH_CHOICES or a depth in mm
+
+
+def _depth_choice(v) -> str | None:
+    if isinstance(v, str):
+        return None if v in DEPTH_CHOICES else 'must be "free", "palm" or a depth in mm'
+    return None if 0.0 <= v <= 1000.0 else 'must be "free", "palm" or a depth in mm between 0 and 1000'
+
+
+@dataclass(frozen=True)
+class ObjectSettings:
+    """The object set the dimensions stage optimizes for, and how the objects must be held."""
+
+    path: str = spec("", doc='a CSV, mesh (.stl/.obj/.ply) or folder of them, relative to the template; '
+                             '"" = the paper\'s object space')
+    units: str = spec("mm", check=_one_of(*MESH_UNITS), doc="length unit of the meshes of the set")
+    depth: DepthChoice = spec("free", check=_depth_choice,
+                                doc='approach depth: "free" (anywhere), "palm" (against the palm) or mm above the palm')
+    min_depth_band_mm: float = spec(10.0, check=_between(0.0, 200.0),
+                                    doc="an object counts as enveloped over at least this band of depths")
+
+
+@dataclass(frozen=True)
+class RobotLimits:
+    """Size limits of the user's robot (0 = no limit); the dims search and the build check them."""
+
+    max_open_width_mm: float = spec(0.0, check=_between(0.0, 10000.0),
+                                    doc="largest overall width of the open fingers (outer faces, along the palm)")
+    max_length_mm: float = spec(0.0, check=_between(0.0, 10000.0),
+                                doc="largest length from the mounting face to the open fingertips")
+    max_mass_g: float = spec(0.0, check=_between(0.0, 100000.0),
+                             doc="largest mass of the gripper (printed parts and hardware, motor excluded)")
+
 # Parameter vectors used by the optimizers. The order is a contract with stored results.
 KINETIC_PARAMS: tuple[str, ...] = (
     "t0x", "t0y", "t1x", "t1y", "t2x", "t2y", "t3x", "t3y",
@@ -250,6 +288,8 @@ class Design:
     fabrication: Fabrication = Fabrication()
     parts: Parts = Parts()
     actuator: ActuatorSettings = ActuatorSettings()
+    objects: ObjectSettings = ObjectSettings()
+    robot: RobotLimits = RobotLimits()
     #: Search bounds by parameter name, as sorted (name, (low, high)) pairs so that a Design is
     #: hashable (derived geometry is cached per design); any mapping given is normalised.
     bounds: tuple[tuple[str, Vec2], ...] = ()
@@ -338,6 +378,8 @@ SECTIONS: dict[str, type] = {
     "fabrication": Fabrication,
     "parts": Parts,
     "actuator": ActuatorSettings,
+    "objects": ObjectSettings,
+    "robot": RobotLimits,
 }
 REQUIRED_SECTIONS = ("dimensions", "routing", "springs", "mandrels")
 
@@ -461,6 +503,12 @@ def _coerce(value: Any, typ: Any, dotted: str, where: str) -> Any:
         if not isinstance(value, str):
             raise DesignError(where, dotted, value, "must be a string")
         return value
+    if typ == "DepthChoice":
+        if isinstance(value, str):
+            return value
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise DesignError(where, dotted, value, 'must be "free", "palm" or a depth in mm')
+        return float(value)
     if typ in (Vec2, "Vec2"):
         if (not isinstance(value, list) or len(value) != 2
                 or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in value)):

@@ -33,6 +33,7 @@ from typing import Any, Callable
 from . import atomic, outdir, stages
 from .catalog.prices import PriceList, load_prices
 from .design import Design, load_design
+from .dimensions.objectset import design_object_set
 from .geometry.assembly import Assembly
 from .resources import resolve_template
 from .results import JsonRecord
@@ -81,6 +82,7 @@ class StageContext:
     prices: PriceList | None = None  # the user's price file (--prices), for the bom stage
     #: stage -> a string of its inputs besides the upstream design (e.g. the price file's hash)
     extra_inputs: dict[str, str] = field(default_factory=dict)
+    object_set: tuple = ()  # (profiles, both_approaches, label) the dimensions stage designs for
 
 
 @dataclass(frozen=True)
@@ -129,12 +131,15 @@ OUTPUT_CLAIMS = ("cache", "img", "stl", "render", "plate.3mf", "assembly.stl", "
 def run_pipeline(template: str | Path, out_dir: str | Path, *, budget_s: float = DEFAULT_BUDGET_S,
                  seed: int = 0, log: Callable[[str], None] | None = None,
                  reporter=None, allow_unbuildable: bool = False, force: bool = False,
-                 prices: str | Path | None = None) -> list[StageRecord]:
+                 prices: str | Path | None = None, objects: str | Path | None = None,
+                 units: str | None = None) -> list[StageRecord]:
     """Run every stage for ``template`` into ``out_dir`` (see the module docstring).
 
     ``log`` receives one summary line per stage; a ``reporter``
     (:class:`cadgen.progress.StageReporter`) instead shows each stage while it runs and prints
-    those lines itself. ``prices`` is a user's price file for the BOM (:mod:`cadgen.catalog.prices`)."""
+    those lines itself. ``prices`` is a user's price file for the BOM (:mod:`cadgen.catalog.prices`);
+    ``objects`` (a CSV, mesh or folder) replaces the template's object set; ``units`` is its
+    meshes' unit."""
     log = log or (lambda msg: print(msg, file=sys.stderr, flush=True))
     if reporter is not None:
         log = reporter.end
@@ -147,6 +152,10 @@ def run_pipeline(template: str | Path, out_dir: str | Path, *, budget_s: float =
         template = resolve_template(template)
     except CadgenError as exc:
         raise StageError("template", str(exc)) from None
+    try:
+        object_set = design_object_set(design, objects, units)
+    except CadgenError as exc:
+        raise StageError("objects", str(exc)) from None
     price_list = None if prices is None else load_prices(prices)
     template_sha256 = hashlib.sha256(template.read_bytes()).hexdigest()
     target = outdir.OutDir(given_out, command="gripper", claims=OUTPUT_CLAIMS, force=force)
@@ -165,11 +174,12 @@ def run_pipeline(template: str | Path, out_dir: str | Path, *, budget_s: float =
     if price_list is not None:
         ctx.prices = price_list
         ctx.extra_inputs["bom"] = "prices " + price_list.sha256
+    ctx.object_set = object_set
     records: list[StageRecord] = []
     try:
         code = ctx.code_sha256 = source_hash()
         # Each key chains the previous stage's key, so any upstream change invalidates downstream.
-        upstream = _key("template", design.to_toml())
+        upstream = _key("template", design.to_toml(), stages.object_set_digest(object_set))
         for i, st in enumerate(stages.STAGES, start=1):
             stage = st.name
             if reporter is not None:

@@ -46,6 +46,8 @@ class DimensionsResult(JsonRecord):
     method: str
     coverage_start: dict
     coverage: dict
+    objects: dict  # the set searched for: where from, the depth requirement, coverage before/after
+    limits: dict  # the robot limits and the bar-model sizes of the result
     design_toml: str
 
 
@@ -106,6 +108,7 @@ class SnapStageResult(JsonRecord):
 class SimulateResult(JsonRecord):
     checks: dict
     runs: dict
+    set_checks: dict  # objects of the set closed on at (1 - margin) x f_envel, mid-band
 
 
 @dataclass(frozen=True)
@@ -122,6 +125,7 @@ class BuildResult(JsonRecord):
     orientation: dict  # print orientation per part (cadgen.geometry.orient)
     files_checked: dict  # the printable files as read back (cadgen.geometry.filecheck)
     slicing: dict | None  # the slicer's estimates, when the build sliced (cadgen.geometry.slicer)
+    limits: dict  # the robot limits and the sizes measured on the built parts
 
 
 @dataclass(frozen=True)

@@ -8,6 +8,8 @@ from a cached record; ``stage.summary(record)`` is its line in the progress log.
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
 import json
 import platform
 import tomllib
@@ -21,16 +23,21 @@ from .bom.lines import bom_document
 from .bom.write import write_bom
 from .design import Design, design_from_dict, manufacturing_rounded
 from .dimensions.coverage import evaluate
-from .dimensions.objects import load_objects, paper_object_space, parse_object
+from .dimensions.limits import LIMIT_FIELDS, check_limits_reachable, estimated_sizes
+from .dimensions.objects import paper_object_space, parse_object
+from .dimensions.objectset import load_objects
 from .dimensions.plot import plot_coverage
 from .dimensions.problem import apply_dimensions, dimension_problem
+from .dimensions.shapes import profile_below_mm
+from .errors import CadgenError
 from .geometry.export import gate, write_build_files
+from .geometry.sizes import measured_sizes
 from .kinetics.behaviour import behaviour_report
 from .kinetics.cost import closing_force_window, evaluate_design
 from .optimize.engine import minimize
 from .optimize.kinetic import optimize_kinetics
 from .parallel import map_ordered
-from .parts import assemble, knuckle_radius_mm, with_buildable_bounds
+from .parts import assemble, knuckle_radius_mm, with_buildable_bounds, with_buildable_palm
 from .parts.buildable import require_buildable
 from .parts.snap import snap_design
 from .report.write import write_report
@@ -105,6 +112,12 @@ def _simulate_one(design: Design, img: Path, obj: str | None):
     return sim
 
 
+def _limits_record(design: Design) -> dict:
+    sizes = estimated_sizes(design, [design.dimension_vector()])
+    return {"limits": {f: getattr(design.robot, f) for f in LIMIT_FIELDS.values()},
+            "estimated": {k: round(float(v[0]), 3) for k, v in sizes.items()}}
+
+
 # ---- stages -----------------------------------------------------------------------------------
 
 
@@ -133,12 +146,30 @@ class _DesignStage:
         ctx.designs[self.name] = _design_from_toml(result.design_toml, f"cache/{self.name}.json")
 
 
+def object_set_digest(object_set) -> str:
+    """SHA-256 of an object set's profiles (part of the dimensions stage's cache key)."""
+    profiles, both, _label = object_set
+    text = json.dumps([both, [dataclasses.astuple(p) for p in profiles]], default=list)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _set_coverage(design: Design, object_set) -> dict:
+    profiles, both, _label = object_set
+    o = design.objects
+    return evaluate(design, profiles, both_approaches=both, depth=o.depth,
+                    min_band_mm=o.min_depth_band_mm).to_json()
+
+
 class DimensionsStage(_DesignStage):
     name, result_type = "dimensions", DimensionsResult
 
     def run(self, ctx) -> tuple[DimensionsResult, list[str]]:
-        start = ctx.designs["template"]
-        problem = dimension_problem(start, meet_radius_mm=knuckle_radius_mm(start))
+        start = with_buildable_palm(ctx.designs["template"])
+        profiles, both, label = ctx.object_set
+        o = start.objects
+        problem = dimension_problem(start, profiles, both_approaches=both, depth=o.depth,
+                                    min_band_mm=o.min_depth_band_mm, meet_radius_mm=knuckle_radius_mm(start))
+        check_limits_reachable(start, problem.lower)
         result = minimize(problem, method="default", max_evals=ctx.evals["dimensions"], seed=ctx.seed)
         design = apply_dimensions(start, result.x)
         ctx.designs["dimensions"] = design
@@ -155,14 +186,17 @@ class DimensionsStage(_DesignStage):
             result=dict(zip(names, _rounded(design.dimension_vector(), 6))),
             objective=round(result.fun, 9), evaluations=result.nfev, method=result.method,
             coverage_start=coverage_start, coverage=coverage,
-            design_toml=design.to_toml())
+            objects={"from": label, "depth": o.depth, "min_depth_band_mm": o.min_depth_band_mm,
+                     "both_approaches": both, "start": _set_coverage(start, ctx.object_set),
+                     "result": _set_coverage(design, ctx.object_set)},
+            limits=_limits_record(design), design_toml=design.to_toml())
         return record, ["img/coverage.png", "img/coverage-start.png"]
 
     def summary(self, r: DimensionsResult) -> str:
-        c = r.coverage["paper"]
+        c, c0 = r.objects["result"], r.objects["start"]
         return (f"L0 {r.result['L0']:.1f}, L1 {r.result['L1']:.1f}, L2 {r.result['L2']:.1f} mm; "
-                f"envelops {c['enveloped']}/{c['total']} of the paper's objects "
-                f"(start: {r.coverage_start['paper']['enveloped']})")
+                f"envelops {c['enveloped']}/{c['total']} objects over >= {c['min_depth_band_mm']:g} mm of depth "
+                f"(start: {c0['enveloped']})")
 
 
 class KineticsStage(_DesignStage):
@@ -232,12 +266,53 @@ class SimulateStage(_NothingToRestore):
             label = "free" if obj is None else obj.replace(":", "")
             files += [f"img/closing-{label}-angles.png", f"img/closing-{label}-frames.png"]
             runs[label] = {k: v for k, v in sim.to_json().items() if k != "steps"}
-        return SimulateResult(checks=checks.to_json(), runs=runs), files
+        set_checks = _set_simulations(design, ctx.object_set, ctx.results["dimensions"].objects["result"])
+        return SimulateResult(checks=checks.to_json(), runs=runs, set_checks=set_checks), files
 
     def summary(self, r: SimulateResult) -> str:
         c = r.checks
         return (f"parallel error {c['parallel_error_deg']:.2f} deg, {c['object']}: {c['object_outcome']}, "
                 f"returns open: {c['returns_open']}")
+
+
+#: How many enveloped objects of the set the simulation closes on (smallest and largest width).
+SET_SIMULATIONS = 2
+
+
+def _set_simulations(design: Design, object_set, coverage: dict) -> dict:
+    """Close on up to SET_SIMULATIONS enveloped objects of the set at the middle of their depth
+    band with the tendon force only (1 - behaviour.envelop_force_margin) x f_envel: the kinetic
+    search's force margin, checked by the simulation."""
+    profiles, _both, _label = object_set
+    force = (1.0 - design.behaviour.envelop_force_margin) * design.model.f_envel_n
+    ok = sorted((o["width_mm"], i) for i, o in enumerate(coverage["objects"]) if o["enveloped"])
+    picks = sorted({ok[0][1], ok[-1][1]}) if ok else []
+    runs = []
+    for i in picks[:SET_SIMULATIONS]:
+        o = coverage["objects"][i]
+        profile = profiles[i].turned() if o["approach"] == "width" else profiles[i]
+        lo, hi = o["depth_band_mm"]
+        depth = 0.5 * (lo + hi)
+        center = design.dimensions.palm_thickness_mm / 2 + profile_below_mm(profile) + depth
+        sim = simulate(design, profile, center_y_mm=center, f_max_n=force)
+        runs.append({"name": o["name"], "approach": o["approach"], "depth_mm": round(depth, 4),
+                     "center_y_mm": round(center, 4), "outcome": sim.outcome,
+                     "envelops": sim.outcome == "enveloping"})
+    return {"f_max_n": round(force, 6), "envelop_force_margin": design.behaviour.envelop_force_margin,
+            "runs": runs, "all_envelop": all(r["envelops"] for r in runs)}
+
+
+def _check_built_limits(design: Design, assembly) -> dict:
+    """The robot limits checked on the built parts' meshes; a broken limit is a user error."""
+    measured = measured_sizes(design, assembly)
+    limits = {f: getattr(design.robot, f) for f in LIMIT_FIELDS.values()}
+    for key, field in LIMIT_FIELDS.items():
+        if 0 < limits[field] < measured[key]:
+            unit = "g" if key == "mass_g" else "mm"
+            raise CadgenError(f"robot.{field} = {limits[field]:g}: the built parts measure {measured[key]:.1f} {unit} "
+                              f"(the dims search's bar model: {_limits_record(design)['estimated'][key]:.1f} {unit}); "
+                              "raise the limit or narrow the dimension [bounds]")
+    return {"limits": limits, "measured": measured}
 
 
 class BuildStage(_NothingToRestore):
@@ -247,13 +322,14 @@ class BuildStage(_NothingToRestore):
         design = ctx.designs["snap"]
         assembly = ctx.assembly = assemble(design)
         unbuildable = require_buildable(design, assembly.chosen, allow_unbuildable=ctx.allow_unbuildable)
+        limits = _check_built_limits(design, assembly)
         summary = write_build_files(design, assembly, ctx.out, gate(design, assembly), unbuildable=unbuildable)
         # The same parts for simulators: gripper.xml, gripper.urdf and meshes/.
         _sim, sim_files = write_sim_files(design, ctx.out, assembly=assembly)
         files = sorted([*summary["files"], "build.json", *sim_files])
         renders = {Path(f).stem: f for f in files if f.startswith("render/") and f.endswith(".png")}
         data = {k: v for k, v in summary.items() if k != "files"}
-        data.update(files=files, renders=renders)
+        data.update(files=files, renders=renders, limits=limits)
         data.setdefault("slicing", None)
         return BuildResult.from_json(json.loads(json.dumps(data))), files
 

@@ -15,7 +15,8 @@ from cadgen.design import load_design
 from cadgen.dimensions.closing import COLLIDE, ENVELOPED, OUTCOMES, Polys, close, segment_touch
 from cadgen.dimensions.contact import link_contacts
 from cadgen.dimensions.coverage import evaluate
-from cadgen.dimensions.objects import Profile, load_objects, paper_object_space, parse_object
+from cadgen.dimensions.objects import Profile, paper_object_space, parse_object
+from cadgen.dimensions.objectset import load_objects
 from cadgen.dimensions.shapes import polygon_sdf, profile_polygon, right_half, swept_down
 from cadgen.errors import CadgenError
 

@@ -11,7 +11,8 @@ import pytest
 from cadgen.design import load_design
 from cadgen.dimensions.coverage import (best_approach, best_scores, open_theta1, prepare, score,
                                         simulate_entries)
-from cadgen.dimensions.objects import load_objects, paper_object_space
+from cadgen.dimensions.objects import paper_object_space
+from cadgen.dimensions.objectset import load_objects
 from cadgen.dimensions.problem import DEFAULT_BOUNDS
 
 ROOT = Path(__file__).resolve().parents[1]

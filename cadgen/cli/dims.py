@@ -9,25 +9,48 @@ import click
 
 from ..design import DIMENSION_PARAMS, load_design, manufacturing_rounded, write_design
 from ..dimensions.coverage import evaluate
-from ..dimensions.objects import load_objects, paper_object_space
+from ..dimensions.bands import describe_depth
+from ..dimensions.limits import check_limits_reachable
+from ..dimensions.meshes import UNITS_MM
+from ..dimensions.objectset import design_object_set, load_object_set
 from ..dimensions.plot import plot_coverage
 from ..dimensions.problem import apply_dimensions, dimension_problem
 from ..optimize.engine import minimize
 from ..outdir import check_out_file
-from ..parts import knuckle_radius_mm
+from ..parts import knuckle_radius_mm, with_buildable_palm
 from ..resources import data_path
 from .options import Finite
 from ._summary import SummaryGroup
 
-OBJECTS_HELP = ("Object set CSV (name, shape, width_mm, height_mm, weight, source); each object is "
-                "tried along its height and its width. Default: the paper's object space.")
+OBJECTS_HELP = ("Object set: a CSV (name, shape, width_mm, height_mm, weight, source[, height_axis, mesh]), "
+                "a mesh (.stl/.obj/.ply) or a folder of them; each object is tried along its height and "
+                "its width. Default: the template's [objects] path, else the paper's object space.")
+UNITS_HELP = "Length unit of the meshes (default: the template's [objects] units, mm)."
+DEPTH_HELP = 'Approach depth: "free", "palm" or mm above the palm (default: the template\'s [objects] depth).'
+BAND_HELP = "Minimum depth band in mm (default: the template's [objects] min_depth_band_mm)."
 
 
-def _objects(path):
-    """(profiles, both_approaches) for --objects: a CSV set, or the paper's space."""
-    if path is None:
-        return paper_object_space(), False
-    return load_objects(path), True
+def _depth_option(text: str | None, design):
+    """The depth choice: --depth if given, else the template's."""
+    if text is None:
+        return design.objects.depth
+    if text in ("free", "palm"):
+        return text
+    try:
+        value = float(text)
+    except ValueError:
+        value = -1.0
+    if not 0 <= value <= 1000:
+        raise click.BadParameter(f"{text!r}: must be \"free\", \"palm\" or a depth in mm between 0 and 1000",
+                                 param_hint="--depth")
+    return value
+
+
+def _objects_options(fn):
+    fn = click.option("--min-band-mm", type=click.FloatRange(min=0.0, max=200.0), default=None, help=BAND_HELP)(fn)
+    fn = click.option("--depth", "depth_text", default=None, help=DEPTH_HELP)(fn)
+    fn = click.option("--units", type=click.Choice(tuple(UNITS_MM)), default=None, help=UNITS_HELP)(fn)
+    return click.option("--objects", "objects_path", type=click.Path(), default=None, help=OBJECTS_HELP)(fn)
 
 
 @click.group("dims", cls=SummaryGroup)
@@ -37,24 +60,31 @@ def command() -> None:
 
 @command.command("eval")
 @click.argument("template", type=click.Path(dir_okay=False))
-@click.option("--objects", "objects_csv", type=click.Path(dir_okay=False), default=None, help=OBJECTS_HELP)
+@_objects_options
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of a table.")
-def eval_cmd(template: str, objects_csv: str | None, as_json: bool) -> None:
-    """Enveloped count, weighted failures and every object's outcome for TEMPLATE."""
+def eval_cmd(template: str, objects_path: str | None, units: str | None, depth_text: str | None,
+             min_band_mm: float | None, as_json: bool) -> None:
+    """Enveloped count, weighted failures and every object's outcome and depth band for TEMPLATE.
+
+    An object counts as enveloped when it envelops over a band of approach depths at least
+    --min-band-mm wide at the stated --depth."""
     design = load_design(template)
-    profiles, both = _objects(objects_csv)
-    cov = evaluate(design, profiles, both_approaches=both)
+    profiles, both, label = design_object_set(design, objects_path, units)
+    depth = _depth_option(depth_text, design)
+    band = design.objects.min_depth_band_mm if min_band_mm is None else min_band_mm
+    cov = evaluate(design, profiles, both_approaches=both, depth=depth, min_band_mm=band)
     if as_json:
-        click.echo(json.dumps(cov.to_json(), indent=2))
+        click.echo(json.dumps({"template": template, "objects_from": label, **cov.to_json()}, indent=2))
         return
-    click.echo(f"{design.name}: enveloped {cov.enveloped}/{cov.total} objects "
-               f"(weight {cov.enveloped_weight:g}/{cov.total_weight:g}); weighted failures "
-               f"{cov.weighted_failures:g}, margin term {cov.margin_term:.4g}")
-    click.echo(f"{'object':<28}{'outcome':<27}{'theta1':>8}{'theta2':>8}  depth range (mm)")
+    click.echo(f"{design.name} on {label}: enveloped {cov.enveloped}/{cov.total} objects over a depth band "
+               f">= {band:g} mm, depth {describe_depth(depth)} (weight {cov.enveloped_weight:g}/"
+               f"{cov.total_weight:g}); weighted failures {cov.weighted_failures:g}, margin term {cov.margin_term:.4g}")
+    click.echo(f"{'object':<28}{'W x H (mm)':>14}  {'outcome':<27}{'theta1':>8}{'theta2':>8}  depth band (mm)")
     for o in cov.objects:
-        rng = "-" if o.depth_range_mm is None else f"{o.depth_range_mm[0]:.1f} .. {o.depth_range_mm[1]:.1f}"
+        rng = "-" if o.depth_band_mm is None else f"{o.depth_band_mm[0]:.1f} .. {o.depth_band_mm[1]:.1f}"
         turned = " (turned)" if o.approach == "width" else ""
-        click.echo(f"{o.profile.name[:27]:<28}{o.outcome + turned:<27}"
+        size = f"{o.profile.width_mm:.1f} x {o.profile.height_mm:.1f}"
+        click.echo(f"{o.profile.name[:27]:<28}{size:>14}  {(o.outcome + turned)[:26]:<27}"
                    f"{math.degrees(o.theta1_rad):8.1f}{math.degrees(o.theta2_rad):8.1f}  {rng}")
 
 
@@ -68,21 +98,28 @@ def eval_cmd(template: str, objects_csv: str | None, as_json: bool) -> None:
               help="Evaluation budget (reproducible across machines; overrides nothing else).")
 @click.option("--method", type=click.Choice(["default", "paper", "cmaes", "lbfgs"]), default="default",
               show_default=True, help="Search method of the shared engine; 'default' is CMA-ES.")
-@click.option("--objects", "objects_csv", type=click.Path(dir_okay=False), default=None, help=OBJECTS_HELP)
+@_objects_options
 @click.option("--out", "out_path", type=click.Path(dir_okay=False), default=None,
               help="Write the optimized template here (kinetic parameters kept, routing x scaled).")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of text.")
-def optimize_cmd(template, budget_s, seed, max_evals, method, objects_csv, out_path, as_json) -> None:
-    """Optimize TEMPLATE's six link dimensions for enveloping coverage with the shared engine."""
-    design = load_design(template)
-    profiles, both = _objects(objects_csv)
+def optimize_cmd(template, budget_s, seed, max_evals, method, objects_path, units, depth_text, min_band_mm,
+                 out_path, as_json) -> None:
+    """Optimize TEMPLATE's six link dimensions for enveloping coverage with the shared engine
+    (objects over a depth band at least --min-band-mm wide; the template's [robot] limits kept;
+    the palm no shorter than its layout needs for the flexor's routing point)."""
+    design = with_buildable_palm(load_design(template))
+    profiles, both, _label = design_object_set(design, objects_path, units)
+    depth = _depth_option(depth_text, design)
+    band = design.objects.min_depth_band_mm if min_band_mm is None else min_band_mm
     if out_path:
         check_out_file(out_path, not_same_as=[template])  # before the search, not after it
-    problem = dimension_problem(design, profiles, both_approaches=both, meet_radius_mm=knuckle_radius_mm(design))
+    problem = dimension_problem(design, profiles, both_approaches=both, depth=depth, min_band_mm=band,
+                                meet_radius_mm=knuckle_radius_mm(design))
+    check_limits_reachable(design, problem.lower)
     res = minimize(problem, method=method, budget_s=budget_s, seed=seed, max_evals=max_evals)
     new = manufacturing_rounded(apply_dimensions(design, res.x))  # what is written and evaluated
-    before = evaluate(design, profiles, both_approaches=both)
-    after = evaluate(new, profiles, both_approaches=both)
+    before = evaluate(design, profiles, both_approaches=both, depth=depth, min_band_mm=band)
+    after = evaluate(new, profiles, both_approaches=both, depth=depth, min_band_mm=band)
     if out_path:
         write_design(new, out_path)
     summary = {
@@ -117,7 +154,7 @@ def optimize_cmd(template, budget_s, seed, max_evals, method, objects_csv, out_p
 def plot_cmd(template: str, out_png: str, objects_csv: str | None, step_mm: float) -> None:
     """Write the coverage map of Fig. 9 for TEMPLATE (ellipse and rectangle panels)."""
     design = load_design(template)
-    household = load_objects(data_path("objects", "household.csv") if objects_csv is None else objects_csv)
+    household = load_object_set(data_path("objects", "household.csv") if objects_csv is None else objects_csv)
     check_out_file(out_png)
     plot_coverage(design, out_png, household, step_mm=step_mm)
     click.echo(f"wrote {out_png}")

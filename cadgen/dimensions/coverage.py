@@ -20,7 +20,8 @@ import numpy as np
 from ..design import Design
 from .closing import (ENVELOPED, MIN_THETA1_RAD, OUTCOMES, Polys, bar_overlap_intervals, close,
                       close_score, penetration, pose_bars)
-from .objects import Profile
+from .objects import POLYGON, Profile
+from .bands import band_widths, chosen_bands, depth_runs
 from .shapes import profile_polygon, right_half, swept_pattern
 
 DEPTH_COARSE = 24  # first pass: evenly spaced depths per object
@@ -60,7 +61,7 @@ def prepare(profiles, *, both_approaches: bool = False) -> PreparedObjects:
     # One batch per shape: a circle is one vertex, a rectangle's right half four, so padding
     # circles to four would quadruple their work. Ellipses of different sizes share a vertex
     # count; padding repeats a vertex, and the zero-length edges it makes are ignored.
-    for shape in ("circle", "rectangle", "ellipse"):
+    for shape in ("circle", "rectangle", "ellipse", POLYGON):
         idx = [i for i, p in enumerate(entries) if p.shape == shape]
         if not idx:
             continue
@@ -216,7 +217,12 @@ def _depths(lo, hi, count):
 
 @dataclass(frozen=True)
 class ObjectResult:
-    """One object's result at its best approach (angles in rad, depths in mm above the palm)."""
+    """One object's result at its best approach (angles in rad, depths in mm above the palm).
+
+    ``enveloped`` means the object meets the requirement: a depth band (:mod:`.bands`) of at
+    least the set's minimum width under the depth choice; ``envelops_somewhere`` that some
+    sampled depth envelops at all. The angles and outcome are those of the band's middle sample
+    (of the best case when the object does not envelop)."""
 
     profile: Profile
     enveloped: bool
@@ -228,18 +234,31 @@ class ObjectResult:
     distal_contact: bool
     depth_range_mm: tuple[float, float] | None
     margin: float
+    envelops_somewhere: bool = False
+    depth_band_mm: tuple[float, float] | None = None
+    depth_bands_mm: tuple[tuple[float, float], ...] = ()
+
+    @property
+    def band_width_mm(self) -> float:
+        return 0.0 if self.depth_band_mm is None else self.depth_band_mm[1] - self.depth_band_mm[0]
 
     def to_json(self) -> dict:
         p = self.profile
-        return {
-            "name": p.name, "shape": p.shape, "width_mm": p.width_mm, "height_mm": p.height_mm,
+        r4 = lambda pair: [round(v, 4) for v in pair]  # noqa: E731
+        shape = {"vertices_mm": [r4(v) for v in p.vertices]} if p.vertices else {}
+        return {**shape,
+            "name": p.name, "shape": p.shape, "width_mm": round(p.width_mm, 4),
+            "height_mm": round(p.height_mm, 4), "source": p.source,
             "weight": p.weight, "enveloped": self.enveloped, "outcome": self.outcome,
             "approach": self.approach,
             "theta1_deg": round(math.degrees(self.theta1_rad), 4),
             "theta2_deg": round(math.degrees(self.theta2_rad), 4),
             "proximal_contact": self.proximal_contact, "distal_contact": self.distal_contact,
-            "depth_range_mm": None if self.depth_range_mm is None
-            else [round(v, 4) for v in self.depth_range_mm],
+            "depth_range_mm": None if self.depth_range_mm is None else r4(self.depth_range_mm),
+            "envelops_somewhere": self.envelops_somewhere,
+            "depth_band_mm": None if self.depth_band_mm is None else r4(self.depth_band_mm),
+            "depth_band_width_mm": round(self.band_width_mm, 4),
+            "depth_bands_mm": [r4(b) for b in self.depth_bands_mm],
             "margin": round(self.margin, 6),
         }
 
@@ -251,6 +270,7 @@ class Coverage:
     ``weighted_failures`` is the paper's objective (weighted count of objects not enveloped);
     ``margin_term`` (always < 1) adds how far the failures are from success, so that
     ``objective = weighted_failures + margin_term`` has a slope but never reorders counts.
+    ``depth`` and ``min_depth_band_mm`` are the requirement the objects were held to.
     """
 
     objects: tuple[ObjectResult, ...]
@@ -260,6 +280,8 @@ class Coverage:
     total_weight: float
     weighted_failures: float
     margin_term: float
+    depth: str | float = "free"
+    min_depth_band_mm: float = 0.0
 
     @property
     def objective(self) -> float:
@@ -271,6 +293,10 @@ class Coverage:
             "weighted_failures": self.weighted_failures,
             "enveloped_weight": self.enveloped_weight, "total_weight": self.total_weight,
             "margin_term": round(self.margin_term, 9), "objective": round(self.objective, 9),
+            "depth": self.depth, "min_depth_band_mm": self.min_depth_band_mm,
+            "band_too_short": [o.profile.name for o in self.objects
+                               if o.envelops_somewhere and not o.enveloped],
+            "not_enveloped": [o.profile.name for o in self.objects if not o.envelops_somewhere],
             "objects": [o.to_json() for o in self.objects],
         }
 
@@ -304,6 +330,53 @@ def _margin_term(weights, margin) -> float:
     return float(np.sum(weights * margin) / (2.0 * (weights.sum() + 1.0)))
 
 
+def _band_approach(sim: Cases, n_objects: int, both: bool, depth, min_band_mm: float, step_mm: float):
+    """Per object under a band requirement: (entry (n,), meets (n,), margin (n,) in [0, 2],
+    runs, band lo, band hi (per entry)). An object meeting the requirement has margin 0; one
+    whose band is too short (or not at the stated depth) margin in (0, 1], by the missing
+    width; one that never envelops 1 plus its best score's distance, clipped to 2. The approach
+    kept is the one that meets the requirement with the widest band, else the best score."""
+    n_entries = 2 * n_objects if both else n_objects
+    ok = sim.score >= 0
+    runs = depth_runs(sim.entry, sim.depth_mm, ok, step_mm=step_mm)
+    lo, hi = chosen_bands(runs, n_entries, depth)
+    width = band_widths(lo, hi)
+    best = np.full(n_entries, -np.inf)
+    np.maximum.at(best, sim.entry, sim.score)
+    if depth == "free" and min_band_mm <= 0:
+        # The paper's count: enveloped at any sampled depth; margins as the fast path's.
+        entry, meets, margin = _approach(best, n_objects, both)
+        return entry, meets, margin, runs, lo, hi
+    somewhere = best >= 0
+    meets = width >= min_band_mm - 1e-9
+    need = max(min_band_mm, step_mm)
+    margin = np.where(meets, 0.0, np.where(somewhere, np.clip((need - np.maximum(width, 0.0)) / need, 1e-3, 1.0),
+                                           1.0 + np.clip(-best, 0.0, 1.0)))
+    entry = np.arange(n_objects)
+    if both:
+        # Lexicographic: meets, then band width, then score (smaller margin is better).
+        key = np.stack([meets, np.maximum(width, -1.0), -margin, best], axis=1)
+        a, b = key[:n_objects], key[n_objects:]
+        turned = np.zeros(n_objects, dtype=bool)
+        decided = np.zeros(n_objects, dtype=bool)
+        for col in range(key.shape[1]):
+            turned |= ~decided & (b[:, col] > a[:, col])
+            decided |= a[:, col] != b[:, col]
+        entry = np.where(turned, entry + n_objects, entry)
+    return entry, meets[entry], margin[entry], runs, lo, hi
+
+
+def band_score(dims, theta_open: float, prepared: PreparedObjects, *, depth, min_band_mm: float,
+               tol_mm: float = DEPTH_TOL_MM):
+    """(weighted_failures, margin_term) under a depth band requirement: every entry gets the
+    dense depth pass (spacing tol_mm) so that its runs are measured."""
+    sim = simulate_entries(dims, theta_open, prepared, tol_mm=tol_mm, dense_all=True)
+    _, ok, margin, *_ = _band_approach(sim, len(prepared.profiles), prepared.both_approaches,
+                                       depth, min_band_mm, tol_mm)
+    w = prepared.weights
+    return float(np.sum(w[~ok])), _margin_term(w, margin)
+
+
 def score(dims, theta_open: float, prepared: PreparedObjects, *, tol_mm: float = DEPTH_TOL_MM):
     """(weighted_failures, margin_term) of a dimension vector (L0, w0, L1, w1, L2, w2): the fast
     path the optimizer calls."""
@@ -314,31 +387,43 @@ def score(dims, theta_open: float, prepared: PreparedObjects, *, tol_mm: float =
 
 
 def evaluate(design: Design, profiles, *, both_approaches: bool = False,
-             tol_mm: float = DEPTH_TOL_MM, prepared: PreparedObjects | None = None) -> Coverage:
-    """Coverage of an object set by a design, with per-object outcomes, angles and depth ranges
-    (every entry gets the dense pass, so ranges are exact to tol_mm)."""
+             tol_mm: float = DEPTH_TOL_MM, prepared: PreparedObjects | None = None,
+             depth="free", min_band_mm: float = 0.0) -> Coverage:
+    """Coverage of an object set by a design, with per-object outcomes, angles, depth ranges and
+    depth bands (every entry gets the dense pass, so they are exact to tol_mm). An object counts
+    as enveloped when its band under ``depth`` is at least ``min_band_mm`` wide (0: when any
+    sampled depth envelops, the paper's count, for depth "free")."""
     if prepared is None:
         prepared = prepare(profiles, both_approaches=both_approaches)
     sim = simulate_entries(design.dimension_vector(), open_theta1(design), prepared,
                            tol_mm=tol_mm, dense_all=True)
     n = len(prepared.profiles)
-    entry, ok, margin = best_approach(sim, n, prepared.both_approaches)
+    entry, ok, margin, runs, band_lo, band_hi = _band_approach(
+        sim, n, prepared.both_approaches, depth, min_band_mm, tol_mm)
     order = np.lexsort((sim.depth_mm, sim.entry))  # cases by entry, then depth
     starts = np.searchsorted(sim.entry[order], np.arange(len(prepared.entries) + 1))
     results = []
     for i, (e, good, m) in enumerate(zip(entry, ok, margin)):
         cases = order[starts[e]:starts[e + 1]]
-        if good:
-            success = cases[sim.outcome[cases] == ENVELOPED]
-            k = success[len(success) // 2]  # the median successful depth
-            rng = (float(sim.depth_mm[success[0]]), float(sim.depth_mm[success[-1]]))
+        success = cases[sim.outcome[cases] == ENVELOPED]
+        band = None if np.isnan(band_lo[e]) else (float(band_lo[e]), float(band_hi[e]))
+        if band is not None:
+            inside = success[(sim.depth_mm[success] >= band[0]) & (sim.depth_mm[success] <= band[1])]
+            k = inside[len(inside) // 2]  # the band's middle sample
+        elif len(success):
+            k = success[len(success) // 2]
         else:
             k = cases[int(np.argmax(sim.score[cases]))]
-            rng = None
+        rng = (float(sim.depth_mm[success[0]]), float(sim.depth_mm[success[-1]])) if len(success) else None
+        outcome = OUTCOMES[int(sim.outcome[k])]
+        if len(success) and not good:
+            outcome = ("not at the stated depth" if band is None
+                       else f"depth band {band[1] - band[0]:.1f} mm < {min_band_mm:g} mm")
         results.append(ObjectResult(
-            prepared.profiles[i], bool(good), OUTCOMES[int(sim.outcome[k])],
+            prepared.profiles[i], bool(good), outcome,
             "width" if e >= n else "height", float(sim.theta1[k]), float(sim.theta2[k]),
-            bool(sim.prox[k]), bool(sim.dist[k]), rng, float(m)))
+            bool(sim.prox[k]), bool(sim.dist[k]), rng, float(m), bool(len(success)), band,
+            tuple(runs.of(int(e)))))
     w = prepared.weights
     return Coverage(tuple(results), int(ok.sum()), n, float(w[ok].sum()), float(w.sum()),
-                    float(w[~ok].sum()), _margin_term(w, margin))
+                    float(w[~ok].sum()), _margin_term(w, margin), depth, float(min_band_mm))

@@ -2,22 +2,23 @@
 
 A profile is the 2D cross-section of an object in the grasp plane: a circle, rectangle or
 ellipse given by its width (along the closing direction, palm x) and height (along the
-approach direction, palm y), in mm. Each profile has a weight in the objective (the paper
-counts 50-60 mm circles double) and a source note.
+approach direction, palm y), in mm, or (from a mesh, :mod:`.meshes`) a convex polygon symmetric
+about the approach axis. Each profile has a weight in the objective (the paper counts 50-60 mm
+circles double) and a source note.
 """
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 from dataclasses import dataclass
-from pathlib import Path
+
+import numpy as np
+from scipy.spatial import ConvexHull
 
 from ..errors import CadgenError
 
-SHAPES = ("circle", "rectangle", "ellipse")
-CSV_COLUMNS = ("name", "shape", "width_mm", "height_mm", "weight", "source")
+SHAPES = ("circle", "rectangle", "ellipse")  # what a CSV row may name
+POLYGON = "polygon"  # a mesh's outline (vertices given)
 MAX_SIZE_MM = 1000.0
 
 
@@ -31,17 +32,36 @@ class Profile:
     height_mm: float
     weight: float = 1.0
     source: str = ""
+    #: Polygon profiles only: vertices (x, y) about the centre, counter-clockwise, symmetric
+    #: about x = 0, mm.
+    vertices: tuple[tuple[float, float], ...] = ()
 
     def __post_init__(self) -> None:
         _check_profile(self.shape, self.width_mm, self.height_mm, self.weight, self.name)
+        if (self.shape == POLYGON) != (len(self.vertices) >= 3):
+            raise CadgenError(f"{self.name}: a polygon profile needs 3 or more vertices, other shapes none")
 
     def turned(self) -> "Profile":
-        """The same object approached along its width instead (width and height swapped)."""
+        """The same object approached along its width instead (width and height swapped; a
+        polygon is turned by 90 deg and made symmetric about the new approach axis)."""
+        if self.shape == POLYGON:
+            verts = symmetric_hull([(y, x) for x, y in self.vertices])
+            return Profile(self.name, POLYGON, self.height_mm, self.width_mm, self.weight, self.source, verts)
         return Profile(self.name, self.shape, self.height_mm, self.width_mm, self.weight, self.source)
 
 
+def symmetric_hull(points) -> tuple[tuple[float, float], ...]:
+    """Convex hull (counter-clockwise, centred on its bounding box) of points and their mirror
+    images about x = 0: the smallest convex outline symmetric about the approach axis."""
+    pts = np.asarray(points, dtype=float)
+    pts = pts - (pts.max(axis=0) + pts.min(axis=0)) / 2
+    pts = np.concatenate([pts, pts * np.array([-1.0, 1.0])])
+    hull = ConvexHull(pts)
+    return tuple((float(x), float(y)) for x, y in pts[hull.vertices])  # scipy: CCW in 2D
+
+
 def _check_profile(shape, width, height, weight, where) -> None:
-    if shape not in SHAPES:
+    if shape not in SHAPES and shape != POLYGON:
         raise CadgenError(f"{where}: shape = {shape!r}: must be one of {', '.join(SHAPES)}")
     for field, value in (("width_mm", width), ("height_mm", height)):
         if not isinstance(value, (int, float)) or not math.isfinite(value) or not 0 < value <= MAX_SIZE_MM:
@@ -60,20 +80,18 @@ def parse_object(spec: str) -> Profile:
     shape, sep, size = text.partition(":")
     shape = shape.strip().lower()
     if not sep or shape not in SHAPES:
-        raise CadgenError(f"--object = {spec!r}: {allowed}")
+        raise CadgenError(f"object = {spec!r}: {allowed}")
     parts = size.lower().split("x")
     try:
         numbers = [float(p) for p in parts]
     except ValueError:
-        raise CadgenError(f"--object = {spec!r}: {allowed}") from None
+        raise CadgenError(f"object = {spec!r}: {allowed}") from None
     if shape == "circle":
         if len(numbers) != 1:
-            raise CadgenError(f"--object = {spec!r}: a circle takes one diameter ('circle:60')")
+            raise CadgenError(f"object = {spec!r}: a circle takes one diameter ('circle:60')")
         numbers = numbers * 2
     elif len(numbers) != 2:
-        raise CadgenError(f"--object = {spec!r}: a {shape} takes width x height ('{shape}:50x80')")
-    if not all(math.isfinite(n) and 0 < n <= MAX_SIZE_MM for n in numbers):
-        raise CadgenError(f"--object = {spec!r}: sizes must be finite numbers in (0, {MAX_SIZE_MM:g}] mm")
+        raise CadgenError(f"object = {spec!r}: a {shape} takes width x height ('{shape}:50x80')")
     return Profile(text, shape, numbers[0], numbers[1], 1.0, "command line")
 
 
@@ -91,48 +109,4 @@ def paper_object_space() -> tuple[Profile, ...]:
         for h in range(40, 101, 10):
             out.append(Profile(f"rectangle {w}x{h}", "rectangle", float(w), float(h), 1.0,
                                "paper Sec. IV-A object space"))
-    return tuple(out)
-
-
-def load_objects(csv_path: str | Path) -> tuple[Profile, ...]:
-    """Read an object set: CSV with header name, shape, width_mm, height_mm, weight, source."""
-    path = Path(csv_path)
-    if not path.is_file():
-        raise CadgenError(f"--objects = {str(csv_path)!r}: no such object CSV file")
-    try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError:
-        raise CadgenError(f"--objects = {str(csv_path)!r}: binary data: must be a UTF-8 CSV with header "
-                          f"{', '.join(CSV_COLUMNS)}") from None
-    except OSError as exc:
-        raise CadgenError(f"--objects = {str(csv_path)!r}: cannot read it ({exc.strerror or exc})") from None
-    if "\0" in text:
-        raise CadgenError(f"--objects = {str(csv_path)!r}: binary data (NUL bytes): must be a UTF-8 CSV with "
-                          f"header {', '.join(CSV_COLUMNS)}")
-    with io.StringIO(text, newline="") as fh:
-        reader = csv.reader(fh)
-        header = next(reader, None)
-        if header is None or tuple(h.strip() for h in header) != CSV_COLUMNS:
-            raise CadgenError(f"{csv_path}:1: header = {header!r}: must be {', '.join(CSV_COLUMNS)}")
-        out = []
-        for line, row in enumerate(reader, start=2):
-            if not row or all(not c.strip() for c in row):
-                continue
-            where = f"{csv_path}:{line}"
-            if len(row) != len(CSV_COLUMNS):
-                raise CadgenError(f"{where}: {len(row)} columns: must have {len(CSV_COLUMNS)} "
-                                  f"({', '.join(CSV_COLUMNS)})")
-            name, shape, width, height, weight, source = (c.strip() for c in row)
-            numbers = []
-            for field, text in (("width_mm", width), ("height_mm", height), ("weight", weight)):
-                try:
-                    numbers.append(float(text))
-                except ValueError:
-                    raise CadgenError(f"{where}: {field} = {text!r}: must be a number") from None
-            if not name:
-                raise CadgenError(f"{where}: name = '': must not be empty")
-            _check_profile(shape, numbers[0], numbers[1], numbers[2], where)
-            out.append(Profile(name, shape, numbers[0], numbers[1], numbers[2], source))
-    if not out:
-        raise CadgenError(f"{csv_path}: no objects: the file must hold at least one row")
     return tuple(out)

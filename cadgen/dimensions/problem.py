@@ -19,8 +19,13 @@ import numpy as np
 
 from ..design import DIMENSION_PARAMS, Design, Routing
 from ..optimize.engine import Problem
-from .coverage import DEPTH_TOL_MM, open_theta1, prepare, score
+from .coverage import DEPTH_TOL_MM, band_score, open_theta1, prepare, score
+from .limits import limits_violation
 from .objects import paper_object_space
+
+#: Depth spacing of the band search in the optimizer (the report measures at DEPTH_TOL_MM): a
+#: band measured on it is never wider than the true band, and the search stays affordable.
+BAND_SEARCH_TOL_MM = 1.0
 
 DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {
     "L0": (20.0, 100.0), "w0": (5.0, 14.0),
@@ -50,19 +55,33 @@ def dimension_violation(design: Design, X: np.ndarray, *, meet_radius_mm: float 
     closed = math.radians(design.model.fingertip_theta1_deg[1])
     x_j2 = X[:, 0] / 2 + X[:, 2] * math.cos(closed)
     v += np.maximum(np.maximum(np.maximum(w1, w2) / 2, meet_radius_mm) - x_j2, 0.0)
-    return v
+    return v + limits_violation(design, X)
 
 
 def dimension_problem(design: Design, profiles=None, *, both_approaches: bool = False,
-                      tol_mm: float = DEPTH_TOL_MM, meet_radius_mm: float = 0.0) -> Problem:
-    """The engine problem over the six link dimensions, objects default to the paper's space;
-    ``meet_radius_mm``: see :func:`dimension_violation`."""
+                      tol_mm: float = DEPTH_TOL_MM, depth="free", min_band_mm: float = 0.0,
+                      meet_radius_mm: float = 0.0) -> Problem:
+    """The engine problem over the six link dimensions, objects default to the paper's space.
+
+    With a band requirement (``min_band_mm`` > 0 or a stated depth) the objective counts the
+    objects whose depth band under ``depth`` is narrower than ``min_band_mm`` (measured every
+    :data:`BAND_SEARCH_TOL_MM`); otherwise any enveloping depth counts (the paper's count).
+    The robot's size limits (``[robot]``) are constraints; ``meet_radius_mm``: see
+    :func:`dimension_violation`.
+    """
     prepared = prepare(paper_object_space() if profiles is None else profiles,
                        both_approaches=both_approaches)
     theta_open = open_theta1(design)
+    banded = min_band_mm > 0 or depth != "free"
+
+    def one(x) -> float:
+        if banded:
+            return sum(band_score(x, theta_open, prepared, depth=depth, min_band_mm=min_band_mm,
+                                  tol_mm=max(tol_mm, BAND_SEARCH_TOL_MM)))
+        return sum(score(x, theta_open, prepared, tol_mm=tol_mm))
 
     def objective(X: np.ndarray) -> np.ndarray:
-        return np.array([sum(score(x, theta_open, prepared, tol_mm=tol_mm)) for x in np.atleast_2d(X)])
+        return np.array([one(x) for x in np.atleast_2d(X)])
 
     lower, upper = dimension_bounds(design)
     x0 = np.clip(np.array(design.dimension_vector()), lower, upper)

@@ -2,7 +2,7 @@
 
 Every profile is stored as a convex polygon (vertices counter-clockwise, relative to the
 object's centre, mm) grown by a radius rho: a circle is one vertex with rho = R, a rectangle four
-corners with rho = 0. Both are exact. An ellipse is an inscribed polygon of
+corners with rho = 0, a mesh's outline its own vertices. These are exact. An ellipse is an inscribed polygon of
 ``ELLIPSE_VERTICES`` vertices (an approximation: its boundary lies at most
 a * (1 - cos(pi / M)) inside the ellipse, 0.015 mm for a 50 mm semi-axis).
 
@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .objects import Profile
+from .objects import POLYGON, Profile
 
 ELLIPSE_VERTICES = 128
 
@@ -26,8 +26,17 @@ def profile_polygon(profile: Profile) -> tuple[np.ndarray, float]:
         return np.zeros((1, 2)), a
     if profile.shape == "rectangle":
         return np.array([[a, -b], [a, b], [-a, b], [-a, -b]]), 0.0
+    if profile.shape == POLYGON:
+        return np.array(profile.vertices, dtype=float), 0.0
     phi = 2 * np.pi * np.arange(ELLIPSE_VERTICES) / ELLIPSE_VERTICES
     return np.stack([a * np.cos(phi), b * np.sin(phi)], axis=1), 0.0
+
+
+def profile_below_mm(profile: Profile) -> float:
+    """How far a profile reaches below its centre (mm): its clearance above the palm face is
+    its centre's height minus this minus half the palm thickness."""
+    verts, rho = profile_polygon(profile)
+    return float(-verts[:, 1].min() + rho)
 
 
 def right_half(vertices: np.ndarray, rho: float) -> tuple[np.ndarray, float]:

@@ -328,6 +328,10 @@ def routing_bounds(design: Design, hw: Hardware) -> dict[str, tuple[float, float
       t0, must stay within :func:`cadgen.geometry.parts.palm_flexor_limits` (inboard of the
       constraint anchor, outboard of the left finger's joint zone); the shift of the channel's
       foot is taken at the template's t0 height.
+    * r1, r2 (mandrel radii, the tendon's centre line): the mandrels sit in the knuckle's slot, so
+      a tendon wrapped on them must stay inside the slot's cut radius (radius plus the line's
+      diameter, to leave it room); thick links otherwise let the search pick mandrels the palm
+      and links cannot carry.
     """
     geo = geometry(design, hw)
     d = design.dimensions
@@ -340,6 +344,8 @@ def routing_bounds(design: Design, hw: Hardware) -> dict[str, tuple[float, float
         "t1x": (-d.proximal_length_mm + geo.e_prox1 + geo.boss_r, 0.0),
         "t2x": (-d.proximal_length_mm, -clear),
         "t3x": (-d.distal_length_mm + geo.e_dist + geo.boss_r, 0.0),
+        "r1": (0.0, geo.cut_r - design.fabrication.tendon_diameter_mm),
+        "r2": (0.0, geo.cut_r - design.fabrication.tendon_diameter_mm),
     }
 
 

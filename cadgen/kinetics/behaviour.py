@@ -97,10 +97,12 @@ class BehaviourMargins:
         return {name: float(getattr(self, name)[i]) for name in CONDITIONS}
 
 
-def behaviour_margins(params, lengths, cfg: CostConfig, open_force_n: float = 0.0, *,
-                      arm_correction=None) -> BehaviourMargins:
-    """Margins of the four conditions for N designs (see the module docstring);
-    ``arm_correction`` evaluates a built finger's flexor arms instead of the model's."""
+def behaviour_margins(params, lengths, cfg: CostConfig, open_force_n: float = 0.0,
+                      envelop_force_margin: float = 0.0, *, arm_correction=None) -> BehaviourMargins:
+    """Margins of the four conditions for N designs (see the module docstring). ``envelops`` is
+    checked at (1 - envelop_force_margin) x f_envel, so the finger envelops with that much of
+    the enveloping force to spare; ``arm_correction`` evaluates a built finger's flexor arms
+    instead of the model's."""
     bp = behaviour_poses(cfg)
     ps = cfg.poses
     kw = dict(mu=cfg.mu, entry=cfg.entry, open_theta=(ps.open_theta1, ps.open_theta2),
@@ -154,7 +156,7 @@ def behaviour_margins(params, lengths, cfg: CostConfig, open_force_n: float = 0.
         closes = m if closes is None else np.minimum(closes, m)
 
     # Enveloping once the proximal link is blocked.
-    e1, e2 = tq.moving(cfg.f_envel)
+    e1, e2 = tq.moving((1.0 - envelop_force_margin) * cfg.f_envel)
     envelops = np.min(_unit_margin(e2[:, blocked], e1[:, blocked], e2[:, blocked]), axis=1)
 
     # Snap-through: slope of the holding force along the path.
@@ -176,9 +178,10 @@ def holding_force(tq, sel) -> np.ndarray:
 
 
 def behaviour_violation(params, lengths, cfg: CostConfig, *, min_margin: float,
-                        no_snap_through: bool, open_force_n: float = 0.0) -> np.ndarray:
+                        no_snap_through: bool, open_force_n: float = 0.0,
+                        envelop_force_margin: float = 0.0) -> np.ndarray:
     """How far (N,) designs are from meeting every required condition with ``min_margin``."""
-    m = behaviour_margins(params, lengths, cfg, open_force_n)
+    m = behaviour_margins(params, lengths, cfg, open_force_n, envelop_force_margin)
     v = (np.maximum(min_margin - m.opens, 0.0) + np.maximum(min_margin - m.closes_parallel, 0.0)
          + np.maximum(min_margin - m.releases_parallel, 0.0) + np.maximum(min_margin - m.envelops, 0.0))
     if no_snap_through:
@@ -213,7 +216,8 @@ def behaviour_report(design: Design, params=None) -> BehaviourReport:
     cfg = CostConfig.from_model(design.model)
     p = np.array(design.kinetic_vector() if params is None else params, dtype=float)[None, :]
     lengths = design_lengths(design)
-    margins = behaviour_margins(p, lengths, cfg, design.behaviour.open_force_n).as_dict()
+    margins = behaviour_margins(p, lengths, cfg, design.behaviour.open_force_n,
+                                design.behaviour.envelop_force_margin).as_dict()
     passed = {k: v > 0 for k, v in margins.items()}
 
     bp = behaviour_poses(cfg)

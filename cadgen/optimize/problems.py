@@ -167,7 +167,8 @@ def total_violation(params: np.ndarray, design: Design, cfg: CostConfig) -> np.n
     b = design.behaviour
     if b.require:
         v = v + behaviour_violation(params, design_lengths(design), cfg, min_margin=b.min_margin,
-                                    no_snap_through=b.no_snap_through, open_force_n=b.open_force_n)
+                                    no_snap_through=b.no_snap_through, open_force_n=b.open_force_n,
+                                    envelop_force_margin=b.envelop_force_margin)
     return v
 
 

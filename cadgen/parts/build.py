@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 from ..catalog import load
 from ..catalog.select import ChosenParts
 from ..design import Design
-from ..geometry.assembly import Assembly, build_assembly, hardware, narrowed_to_layout
+from ..dimensions.problem import DEFAULT_BOUNDS
+from ..errors import CadgenError
+from ..geometry.assembly import Assembly, build_assembly, hardware, narrowed_to_layout, routing_bounds
 from ..geometry.layout import joint_layout
 from ..geometry.parts import Hardware
 from .choose import chosen_parts
@@ -32,3 +36,29 @@ def with_buildable_bounds(design: Design) -> Design:
     """The design with its routing search bounds narrowed to what the part layout can build
     with the parts chosen for it (see :func:`cadgen.geometry.assembly.routing_bounds`)."""
     return narrowed_to_layout(design, hardware_for(design))
+
+
+#: The palm routing point t0 needs at least this much room along the palm (mm).
+MIN_T0_RANGE_MM = 1.0
+
+
+def with_buildable_palm(design: Design) -> Design:
+    """The design with the lower bound of the palm length L0 raised to what the palm's layout
+    needs for the flexor's routing point t0 (its buildable x range must be at least
+    MIN_T0_RANGE_MM long).
+
+    The range's outer end moves with the palm's end (one mm of palm, one mm of range) and its
+    inner end is fixed by the joint's knuckle and the channel's wall, so the shortest palm is
+    the current one minus the range's length plus the minimum. The dims search otherwise drives
+    the palm to its 20 mm bound, where no t0 can be built.
+    """
+    lo, hi = routing_bounds(design, hardware_for(design))["t0x"]
+    need = design.dimensions.palm_length_mm - (hi - lo) + MIN_T0_RANGE_MM
+    bounds = dict(design.bounds)
+    low, high = design.bound("L0", DEFAULT_BOUNDS["L0"])
+    if need > low:
+        if need >= high:
+            raise CadgenError(f"{design.source}: bounds.L0 = [{low:g}, {high:g}]: the palm's layout needs "
+                              f"L0 >= {need:.1f} mm for the flexor's routing point; raise the upper bound")
+        bounds["L0"] = (need, high)
+    return dataclasses.replace(design, bounds=bounds)

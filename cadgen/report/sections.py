@@ -246,7 +246,8 @@ def coverage_blocks(ctx) -> list[Block]:
                      f"{h['enveloped']}/{h['total']}"])
     r = dim.result
     return [
-        Block("h2", "Which objects it envelops"),
+        Block("h3", "The paper's object space and household objects"),
+        Block("p", "Counted as in the paper: enveloped at any single approach depth (no depth band required)."),
         Block("p", (f"Dimensional optimization ({dim.evaluations} evaluations, {dim.method}) chose "
                     f"palm {r['L0']:.1f} × {r['w0']:.1f} mm, proximal {r['L1']:.1f} × {r['w1']:.1f} mm, "
                     f"distal {r['L2']:.1f} × {r['w2']:.1f} mm (length × thickness).")),

@@ -14,6 +14,7 @@ from . import sections as s
 from .asbuilt import asbuilt_section, printing_section
 from .assembly_steps import joint_assembly_blocks
 from .blocks import Block, images, render_html, render_markdown
+from .objects_section import object_set_blocks
 from .plots import plot_torque_ratios
 from .sketch import draw_finger_sketch
 from .viewer import glb_files, write_viewer
@@ -27,6 +28,7 @@ SECTIONS = (
     ("cost", s.cost_blocks),
     ("simulation", s.simulation_blocks),
     # a dynamic simulation's own section (renders, details) belongs here, after the quasi-static one
+    ("objects", object_set_blocks),  # the set the dimensions were chosen for, with depth bands
     ("coverage", s.coverage_blocks),
     ("design", s.design_blocks),
     # as-built moment arms against the model belong here, after the design

@@ -1,0 +1,192 @@
+"""Independent check: every object the coverage calls enveloped envelops over >= 10 mm of depth.
+
+Usage:
+  python bench/envelop_check.py OUT_DIR                  (a `cadgen gripper` output: design.json,
+                                                          design.toml)
+  python bench/envelop_check.py --template T [--objects PATH] [--units U]
+
+The check does not use cadgen's closing code (closed-form rotating-bar contacts, Minkowski
+sweeps): it closes the right finger by brute force. The object is a dense cloud of boundary
+points (every 0.2 mm of its outline; circles 720 points), a link its segment with a radius;
+a gap is the smallest point-segment distance minus the radius. The proximal angle steps from the
+open pose (0.25 deg, then 0.005 deg inside the first bracket) until the proximal bar touches,
+the distal bar (upright, parallel closing) touches or the fingers reach x = 0; then the distal
+link steps from upright until it touches or its tip reaches x = 0. Enveloping: proximal first,
+at theta1 >= 45 deg, distal contact before the tip reaches x = 0, theta1 + theta2 >= 110 deg,
+and the object clear of the open fingers.
+
+For each object called enveloped, the reported band [lo, hi] must be >= MIN_BAND_MM wide and
+every depth lo, lo + 2, ..., hi (and hi itself) must envelop here. Last line: one JSON object.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial import ConvexHull
+
+from cadgen.design import load_design
+from cadgen.dimensions.coverage import evaluate
+from cadgen.dimensions.objectset import design_object_set
+
+MIN_BAND_MM = 10.0
+EDGE_STEP_MM = 0.2
+CIRCLE_POINTS = 720
+DEPTH_STEP_MM = 2.0
+COARSE_DEG, FINE_DEG = 0.25, 0.005
+
+
+def outline(obj: dict) -> np.ndarray:
+    """Boundary points (P, 2) about the centre of an object as the coverage JSON describes it,
+    turned when it was approached along its width."""
+    w, h = obj["width_mm"], obj["height_mm"]
+    shape = obj["shape"]
+    if shape == "circle":
+        t = np.linspace(0, 2 * math.pi, CIRCLE_POINTS, endpoint=False)
+        pts = np.stack([w / 2 * np.cos(t), w / 2 * np.sin(t)], axis=1)
+    elif shape == "ellipse":
+        t = np.linspace(0, 2 * math.pi, 4 * CIRCLE_POINTS, endpoint=False)
+        pts = np.stack([w / 2 * np.cos(t), h / 2 * np.sin(t)], axis=1)
+    else:
+        if shape == "rectangle":
+            corners = np.array([[w / 2, -h / 2], [w / 2, h / 2], [-w / 2, h / 2], [-w / 2, -h / 2]])
+        else:
+            corners = np.array(obj["vertices_mm"], dtype=float)
+        nxt = np.roll(corners, -1, axis=0)
+        pts = np.concatenate([a + np.linspace(0, 1, max(int(np.hypot(*(b - a)) / EDGE_STEP_MM), 2),
+                                              endpoint=False)[:, None] * (b - a) for a, b in zip(corners, nxt)])
+    if obj["approach"] == "width":
+        pts = pts[:, ::-1]
+        if shape == "polygon":  # turned and made symmetric about x = 0, as the coverage does
+            both = np.concatenate([pts, pts * [-1, 1]])
+            both -= (both.max(axis=0) + both.min(axis=0)) / 2
+            pts = outline({"shape": "polygon", "width_mm": 0, "height_mm": 0, "approach": "height",
+                           "vertices_mm": both[ConvexHull(both).vertices]})
+    return pts
+
+
+def _gaps(pts, ax, ay, bx, by, radius):
+    """Smallest distance (per segment, arrays (A,)) from the points to segments a-b, minus radius."""
+    dx, dy = (bx - ax)[:, None], (by - ay)[:, None]
+    px, py = pts[None, :, 0] - ax[:, None], pts[None, :, 1] - ay[:, None]
+    length2 = np.maximum(dx * dx + dy * dy, 1e-12)
+    t = np.clip((px * dx + py * dy) / length2, 0.0, 1.0)
+    return np.sqrt(np.min((px - t * dx) ** 2 + (py - t * dy) ** 2, axis=1)) - radius
+
+
+def _first(events, lo, hi):
+    """Smallest angle in [lo, hi] at which any of events(angles) -> (bool array) is true, by a
+    coarse then a fine grid; hi if none."""
+    grid = np.arange(lo, hi + 1e-12, math.radians(COARSE_DEG))
+    hit = np.flatnonzero(events(grid))
+    if not len(hit):
+        return hi
+    k = hit[0]
+    if k == 0:
+        return grid[0]
+    fine = np.arange(grid[k - 1], grid[k] + 1e-12, math.radians(FINE_DEG))
+    return fine[np.flatnonzero(events(fine))[0]]
+
+
+def envelops(dims, theta_open: float, pts: np.ndarray, depth_mm: float) -> tuple[bool, str]:
+    """Brute-force closing of the right finger on the object with its lowest point depth_mm
+    above the palm face."""
+    L0, w0, L1, w1, L2, w2 = dims
+    obj = pts + [0.0, w0 / 2 - pts[:, 1].min() + depth_mm]
+    a = L0 / 2
+
+    def prox(t1):
+        t1 = np.atleast_1d(t1)
+        return _gaps(obj, np.full_like(t1, a), np.zeros_like(t1), a + L1 * np.cos(t1), L1 * np.sin(t1), w1 / 2)
+
+    def dist(t1):
+        t1 = np.atleast_1d(t1)
+        jx, jy = a + L1 * np.cos(t1), L1 * np.sin(t1)
+        return _gaps(obj, jx, jy, jx, jy + L2, w2 / 2)
+
+    if prox(theta_open)[0] <= 0 or dist(theta_open)[0] <= 0:
+        return False, "overlaps the open finger"
+    reach = max(w1, w2) / 2
+    t_meet = _first(lambda t: a + L1 * np.cos(t) - reach <= 0, theta_open, math.pi)
+    t_prox = _first(lambda t: prox(t) <= 0, theta_open, t_meet)
+    t_dist = _first(lambda t: dist(t) <= 0, theta_open, t_prox)
+    if not (t_prox <= t_dist and t_prox < t_meet) or prox(t_prox)[0] > 0:
+        return False, "no proximal contact first"
+    if t_prox < math.radians(45.0):
+        return False, f"theta1 {math.degrees(t_prox):.2f} < 45"
+    jx, jy = a + L1 * math.cos(t_prox), L1 * math.sin(t_prox)
+
+    def distal(phi):
+        phi = np.atleast_1d(phi)
+        tx, ty = jx + L2 * np.cos(phi), jy + L2 * np.sin(phi)
+        return tx, _gaps(obj, np.full_like(phi, jx), np.full_like(phi, jy), tx, ty, w2 / 2)
+
+    fold = t_prox + math.pi
+    p_tip = _first(lambda p: distal(p)[0] - w2 / 2 <= 0, math.pi / 2, fold)
+    p_dist = _first(lambda p: distal(p)[1] <= 0, math.pi / 2, p_tip)
+    if not p_dist < min(p_tip, fold) or distal(p_dist)[1][0] > 0:
+        return False, "no distal contact before the tip reaches the middle"
+    if p_dist < math.radians(110.0):
+        return False, f"theta1 + theta2 {math.degrees(p_dist):.2f} < 110"
+    return True, "enveloped"
+
+
+def check(design, coverage: dict) -> dict:
+    dims = design.dimension_vector()
+    theta_open = math.radians(design.model.fingertip_theta1_deg[0])
+    checked, failures = 0, []
+    for o in coverage["objects"]:
+        if not o["enveloped"]:
+            continue
+        checked += 1
+        lo, hi = o["depth_band_mm"]
+        if hi - lo < MIN_BAND_MM - 1e-9:
+            failures.append({"name": o["name"], "reason": f"reported band {hi - lo:.2f} mm < {MIN_BAND_MM:g}"})
+            continue
+        pts = outline(o)
+        for depth in [*np.arange(lo, hi, DEPTH_STEP_MM), hi]:
+            ok, why = envelops(dims, theta_open, pts, float(depth))
+            if not ok:
+                failures.append({"name": o["name"], "depth_mm": round(float(depth), 3), "reason": why})
+    return {"checked": checked, "failures": failures}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("out_dir", nargs="?")
+    ap.add_argument("--template")
+    ap.add_argument("--objects")
+    ap.add_argument("--units")
+    args = ap.parse_args()
+    t0 = time.perf_counter()
+    if args.out_dir:
+        out = Path(args.out_dir)
+        design = load_design(out / "design.toml")
+        coverage = json.loads((out / "design.json").read_text())["dimensions"]["objects"]["result"]
+        label = str(out)
+    elif args.template:
+        design = load_design(args.template)
+        profiles, both, label = design_object_set(design, args.objects, args.units)
+        coverage = evaluate(design, profiles, both_approaches=both, depth=design.objects.depth,
+                            min_band_mm=design.objects.min_depth_band_mm).to_json()
+    else:
+        ap.error("give OUT_DIR or --template")
+    result = check(design, coverage)
+    for f in result["failures"]:
+        print(f"FAIL {f}")
+    print(f"{label}: {result['checked']} objects called enveloped, {len(result['failures'])} failures "
+          f"({time.perf_counter() - t0:.1f} s)")
+    print(json.dumps({"source": label, "enveloped_objects": result["checked"],
+                      "failures": len(result["failures"]), "ok": not result["failures"],
+                      "wall_s": round(time.perf_counter() - t0, 2)}))
+    sys.exit(0 if not result["failures"] else 1)
+
+
+if __name__ == "__main__":
+    main()
