@@ -37,7 +37,7 @@ from .kinetics.cost import closing_force_window, evaluate_design
 from .optimize.engine import minimize
 from .optimize.kinetic import optimize_kinetics
 from .parallel import map_ordered
-from .parts import assemble, knuckle_radius_mm, with_buildable_bounds, with_buildable_palm
+from .parts import assemble, layout_room, with_buildable_bounds, with_buildable_palm
 from .parts.buildable import require_buildable
 from .parts.snap import snap_design
 from .report.write import write_report
@@ -168,7 +168,7 @@ class DimensionsStage(_DesignStage):
         profiles, both, label = ctx.object_set
         o = start.objects
         problem = dimension_problem(start, profiles, both_approaches=both, depth=o.depth,
-                                    min_band_mm=o.min_depth_band_mm, meet_radius_mm=knuckle_radius_mm(start))
+                                    min_band_mm=o.min_depth_band_mm, room=layout_room(start))
         check_limits_reachable(start, problem.lower)
         result = minimize(problem, method="default", max_evals=ctx.evals["dimensions"], seed=ctx.seed)
         design = apply_dimensions(start, result.x)

@@ -116,6 +116,30 @@ def test_bad_meshes_one_line_exit_2(tmp_path, kind):
     assert len(lines) == 1 and lines[0].startswith("error:"), result.output
 
 
+OBJ_CSV = "name,shape,width_mm,height_mm,weight,source\ncaf\u00e9 cup,circle,60,60,2,me\nbox,rectangle,40,30,1,me\n"
+
+
+@pytest.mark.parametrize("encoding", ["utf-8", "utf-8-sig", "utf-16", "utf-32", "cp1252"])
+def test_object_csv_in_the_encodings_spreadsheets_write(tmp_path, encoding):
+    path = tmp_path / "objects.csv"
+    path.write_bytes(OBJ_CSV.replace("\n", "\r\n").encode(encoding))
+    profiles = load_object_set(path)
+    assert [(p.name, p.shape, p.width_mm, p.weight) for p in profiles] == [
+        ("caf\u00e9 cup", "circle", 60.0, 2.0), ("box", "rectangle", 40.0, 1.0)]
+
+
+@pytest.mark.parametrize("junk", [bytes(range(256)) * 4, b"\x89PNG\r\n\x1a\n" + bytes(64),
+                                  b"name,shape\x01,width_mm\n", b"\xff\xfe\x00\xd8"],
+                         ids=["all-bytes", "png", "control-char", "broken-utf16"])
+def test_binary_object_file_is_refused_in_one_line(tmp_path, junk):
+    path = tmp_path / "objects.csv"
+    path.write_bytes(junk)
+    with pytest.raises(CadgenError) as err:
+        load_object_set(path)
+    msg = str(err.value)
+    assert "\n" not in msg and "--objects" in msg and "CSV text" in msg
+
+
 def test_depth_band_of_a_hand_computed_case():
     """A 90 mm circle on the default dimensions: the band's lower edge is where the first
     proximal contact comes at theta1 = 45 deg exactly (the bar's line at 45 deg through the

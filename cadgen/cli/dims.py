@@ -17,7 +17,7 @@ from ..dimensions.plot import plot_coverage
 from ..dimensions.problem import apply_dimensions, dimension_problem
 from ..optimize.engine import minimize
 from ..outdir import check_out_file
-from ..parts import knuckle_radius_mm, with_buildable_palm
+from ..parts import layout_room, with_buildable_palm
 from ..resources import data_path
 from .options import Finite
 from ._summary import SummaryGroup
@@ -114,7 +114,7 @@ def optimize_cmd(template, budget_s, seed, max_evals, method, objects_path, unit
     if out_path:
         check_out_file(out_path, not_same_as=[template])  # before the search, not after it
     problem = dimension_problem(design, profiles, both_approaches=both, depth=depth, min_band_mm=band,
-                                meet_radius_mm=knuckle_radius_mm(design))
+                                room=layout_room(design))
     check_limits_reachable(design, problem.lower)
     res = minimize(problem, method=method, budget_s=budget_s, seed=seed, max_evals=max_evals)
     new = manufacturing_rounded(apply_dimensions(design, res.x))  # what is written and evaluated

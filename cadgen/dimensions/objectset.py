@@ -17,6 +17,7 @@ Folder: every CSV and mesh file in it (not recursive), in name order.
 
 from __future__ import annotations
 
+import codecs
 import csv
 import io
 import math
@@ -80,21 +81,55 @@ def _mesh_with_sidecar(path: Path, units: str) -> Profile:
                         name=name, weight=float(weight))
 
 
+#: Byte-order marks and the encodings they announce (UTF-32 first: its LE mark starts with UTF-16's).
+_BOMS = ((codecs.BOM_UTF32_LE, "utf-32"), (codecs.BOM_UTF32_BE, "utf-32"), (codecs.BOM_UTF8, "utf-8-sig"),
+         (codecs.BOM_UTF16_LE, "utf-16"), (codecs.BOM_UTF16_BE, "utf-16"))
+#: Control characters a CSV's text may hold (tab, newlines, form feed); any other one means the
+#: bytes are not text.
+_TEXT_CONTROLS = frozenset("\t\n\r\f")
+
+
+def csv_text(raw: bytes, where: str) -> str:
+    """The text of a CSV file's bytes, as spreadsheets write them: with a byte-order mark (UTF-8,
+    UTF-16 or UTF-32), else UTF-8, else Windows-1252 (Excel's "CSV" on Western systems; it maps
+    nearly every byte, so it is tried last). Bytes that decode to control characters (NUL and
+    the like) are binary data, not a CSV: one CadgenError line naming ``where``."""
+    allowed = f"must be a CSV text file (UTF-8, UTF-16 with a byte-order mark, or Windows-1252) with header " \
+              f"{', '.join(CSV_COLUMNS)}"
+    for bom, encoding in _BOMS:
+        if raw.startswith(bom):
+            try:
+                text = raw.decode(encoding)
+            except UnicodeDecodeError:
+                raise CadgenError(f"{where}: starts with a {encoding} byte-order mark but is not {encoding} "
+                                  f"text: {allowed}") from None
+            break
+    else:
+        try:
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError:
+            try:
+                text = raw.decode("cp1252")
+            except UnicodeDecodeError:
+                raise CadgenError(f"{where}: binary data (bytes that are neither UTF-8 nor Windows-1252 "
+                                  f"text): {allowed}") from None
+    text = text.lstrip("\ufeff")
+    bad = next((c for c in text if (c < " " or "\x7f" <= c <= "\x9f") and c not in _TEXT_CONTROLS), None)
+    if bad is not None:
+        raise CadgenError(f"{where}: binary data (control character U+{ord(bad):04X}): {allowed}")
+    return text
+
+
 def load_objects(csv_path: str | Path, *, units: str = "mm") -> tuple[Profile, ...]:
     """Read an object set CSV (see the module docstring)."""
     path = Path(csv_path)
     if not path.is_file():
         raise CadgenError(f"--objects = {str(csv_path)!r}: no such object CSV file")
     try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError:
-        raise CadgenError(f"--objects = {str(csv_path)!r}: binary data: must be a UTF-8 CSV with header "
-                          f"{', '.join(CSV_COLUMNS)}") from None
+        raw = path.read_bytes()
     except OSError as exc:
         raise CadgenError(f"--objects = {str(csv_path)!r}: cannot read it ({exc.strerror or exc})") from None
-    if "\0" in text:
-        raise CadgenError(f"--objects = {str(csv_path)!r}: binary data (NUL bytes): must be a UTF-8 CSV with "
-                          f"header {', '.join(CSV_COLUMNS)}")
+    text = csv_text(raw, f"--objects = {str(csv_path)!r}")
     with io.StringIO(text, newline="") as fh:
         reader = csv.reader(fh)
         header = next(reader, None)

@@ -7,7 +7,10 @@ weighted count of objects not enveloped plus the margin term (< 1, see
 (radius at most half the thinner neighbouring link), the open fingers do not touch, and the
 closed fingers (the last fingertip pose: distal links upright) do not pass through each other:
 their distal joints stay at least the meeting radius (the printed knuckle's, passed in by the
-caller) and half the thicker link from the symmetry plane.
+caller) and half the thicker link from the symmetry plane. Given the layout's room
+(:func:`cadgen.geometry.link_room.link_room`), the rules the printed parts add are feasibility
+too: the palm's extensor pocket clear of the J1 mandrel slot, the proximal link clear of the
+palm's base at every J1 angle (:mod:`cadgen.geometry.link_room`).
 """
 
 from __future__ import annotations
@@ -18,6 +21,7 @@ import math
 import numpy as np
 
 from ..design import DIMENSION_PARAMS, Design, Routing
+from ..geometry.link_room import LinkRoom, dimension_room_violation
 from ..optimize.engine import Problem
 from .coverage import DEPTH_TOL_MM, band_score, open_theta1, prepare, score
 from .limits import limits_violation
@@ -40,10 +44,12 @@ def dimension_bounds(design: Design) -> tuple[np.ndarray, np.ndarray]:
     return np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
 
 
-def dimension_violation(design: Design, X: np.ndarray, *, meet_radius_mm: float = 0.0) -> np.ndarray:
-    """(N,) mm by which each row breaks the fit rules (0 = feasible); ``meet_radius_mm``: the
-    radius of the printed distal-joint knuckles, which meet at the symmetry plane."""
+def dimension_violation(design: Design, X: np.ndarray, *, room: LinkRoom | None = None) -> np.ndarray:
+    """(N,) mm by which each row breaks the fit rules (0 = feasible); ``room``: the printed
+    parts' layout (its knuckles meet at the symmetry plane; its rules for the mandrel radius r1
+    the kinetic search starts from), None for the bar model alone."""
     X = np.atleast_2d(X)
+    meet_radius_mm = 0.0 if room is None else room.knuckle_r_mm
     m = design.mandrels
     w0, w1, w2 = X[:, 1], X[:, 3], X[:, 5]
     v = np.maximum(2 * m.r1_mm - np.minimum(w0, w1), 0.0)
@@ -55,18 +61,20 @@ def dimension_violation(design: Design, X: np.ndarray, *, meet_radius_mm: float 
     closed = math.radians(design.model.fingertip_theta1_deg[1])
     x_j2 = X[:, 0] / 2 + X[:, 2] * math.cos(closed)
     v += np.maximum(np.maximum(np.maximum(w1, w2) / 2, meet_radius_mm) - x_j2, 0.0)
+    if room is not None:
+        v += dimension_room_violation(room, X, r1_mm=design.mandrels.r1_mm)
     return v + limits_violation(design, X)
 
 
 def dimension_problem(design: Design, profiles=None, *, both_approaches: bool = False,
                       tol_mm: float = DEPTH_TOL_MM, depth="free", min_band_mm: float = 0.0,
-                      meet_radius_mm: float = 0.0) -> Problem:
+                      room: LinkRoom | None = None) -> Problem:
     """The engine problem over the six link dimensions, objects default to the paper's space.
 
     With a band requirement (``min_band_mm`` > 0 or a stated depth) the objective counts the
     objects whose depth band under ``depth`` is narrower than ``min_band_mm`` (measured every
     :data:`BAND_SEARCH_TOL_MM`); otherwise any enveloping depth counts (the paper's count).
-    The robot's size limits (``[robot]``) are constraints; ``meet_radius_mm``: see
+    The robot's size limits (``[robot]``) are constraints; ``room``: see
     :func:`dimension_violation`.
     """
     prepared = prepare(paper_object_space() if profiles is None else profiles,
@@ -86,7 +94,7 @@ def dimension_problem(design: Design, profiles=None, *, both_approaches: bool = 
     lower, upper = dimension_bounds(design)
     x0 = np.clip(np.array(design.dimension_vector()), lower, upper)
     return Problem(DIMENSION_PARAMS, lower, upper, objective,
-                   violation=lambda X: dimension_violation(design, X, meet_radius_mm=meet_radius_mm), x0=x0)
+                   violation=lambda X: dimension_violation(design, X, room=room), x0=x0)
 
 
 def apply_dimensions(design: Design, x) -> Design:

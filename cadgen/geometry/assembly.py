@@ -29,6 +29,7 @@ from ..optimize.problems import default_bounds
 from . import features as f
 from .envelope import joint_spring_envelope
 from .layout import PALM_BASE_DEPTH_MM, SCREW_ZONE_MM, extensor_pocket, joint_layout
+from .link_room import link_room, max_r1_for_pocket_mm
 from .parts import (CSG_OVERLAP_MM, EXTENSOR_BEND_MM, MOUNT_HOLE_DEPTH_MM, PAD_RECESS_MM, Hardware, Spring,
                     distal_link, distal_ties, geometry, joint_legs, pad_intervals, palm, palm_aux_layout,
                     palm_flexor_limits, palm_flexor_run, proximal_link)
@@ -331,7 +332,9 @@ def routing_bounds(design: Design, hw: Hardware) -> dict[str, tuple[float, float
     * r1, r2 (mandrel radii, the tendon's centre line): the mandrels sit in the knuckle's slot, so
       a tendon wrapped on them must stay inside the slot's cut radius (radius plus the line's
       diameter, to leave it room); thick links otherwise let the search pick mandrels the palm
-      and links cannot carry.
+      and links cannot carry. r1 also moves the palm's extensor pocket outboard towards J1's
+      slot: with a thin palm it is bounded so that the pocket keeps its wall
+      (:func:`cadgen.geometry.link_room.max_r1_for_pocket_mm`).
     """
     geo = geometry(design, hw)
     d = design.dimensions
@@ -344,7 +347,8 @@ def routing_bounds(design: Design, hw: Hardware) -> dict[str, tuple[float, float
         "t1x": (-d.proximal_length_mm + geo.e_prox1 + geo.boss_r, 0.0),
         "t2x": (-d.proximal_length_mm, -clear),
         "t3x": (-d.distal_length_mm + geo.e_dist + geo.boss_r, 0.0),
-        "r1": (0.0, geo.cut_r - design.fabrication.tendon_diameter_mm),
+        "r1": (0.0, min(geo.cut_r - design.fabrication.tendon_diameter_mm,
+                        max_r1_for_pocket_mm(link_room(design, geo.lay), d.palm_thickness_mm))),
         "r2": (0.0, geo.cut_r - design.fabrication.tendon_diameter_mm),
     }
 
@@ -356,6 +360,12 @@ def narrowed_to_layout(design: Design, hw: Hardware) -> Design:
     for name, (lo, hi) in routing_bounds(design, hw).items():
         cur = bounds.get(name, base[name])
         low, high = max(cur[0], lo), min(cur[1], hi)
+        if low > high and name in ("r1", "r2"):
+            raise DesignError(design.source, f"mandrels.{name}_mm", getattr(design.mandrels, f"{name}_mm"),
+                              f"no {name} can be built: the parts carry it only in {lo:.2f} .. {hi:.2f} mm"
+                              f" and the search bounds allow {cur[0]:.2f} .. {cur[1]:.2f} mm"
+                              + (" (a thicker palm, dimensions.palm_thickness_mm, leaves the extensor"
+                                 " pocket room below the J1 slot)" if name == "r1" else ""))
         if low > high:
             point = f"routing.{name[:2]}_mm"
             raise DesignError(design.source, point, list(getattr(design.routing, f"{name[:2]}_mm")),

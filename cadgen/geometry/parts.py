@@ -230,12 +230,15 @@ def _bar(x0: float, x1: float, h: float) -> CrossSection:
     return f.rect(x0, x1, -h, h)
 
 
-def _pad_interval(design: Design, geo: Geometry, h: float, x0: float, x1: float, avoid):
+def _pad_interval(design: Design, geo: Geometry, h: float, x0: float, x1: float, avoid, posts=()):
     """(x0, x1, z0, z1) of the shallow grip-pad recess on the inner face (y = +h), or None when
     less than 5 mm remains (mm, link frame). Two candidates, the larger in area wins: *wide*,
     above the auxiliary tendon plane, over the longest x interval of [x0, x1] that keeps the
-    minimum wall to every flexor-plane channel segment in ``avoid``; *narrow*, above the flexor
-    plane's bosses and exit windows (no channel below it), over all of [x0, x1]."""
+    minimum wall to every flexor-plane channel segment in ``avoid`` and to every exit post in
+    ``posts`` ((centre x, centre y, outer radius) about the flexor plane: a post near the face
+    stands up through the wide recess, and its pad could not be pressed in past it); *narrow*,
+    above the flexor plane's bosses, posts and exit windows (no channel below it), over all of
+    [x0, x1]."""
     fab, lay = design.fabrication, geo.lay
     z1 = lay.width_mm / 2 - fab.min_wall_mm
     xs = np.linspace(x0, x1, 400)
@@ -247,6 +250,10 @@ def _pad_interval(design: Design, geo: Geometry, h: float, x0: float, x1: float,
         y = np.interp(xs, [p[0], q[0]] if p[0] < q[0] else [q[0], p[0]],
                       [p[1], q[1]] if p[0] < q[0] else [q[1], p[1]])
         ok &= ~(inside & (y > limit - geo.boss_r + geo.channel_r))
+    floor = h - PAD_RECESS_MM
+    for cx, cy, rr in posts:
+        reach = np.sqrt(np.maximum(rr * rr - (xs - cx) ** 2, 0.0))
+        ok &= ~((np.abs(xs - cx) < rr + fab.min_wall_mm) & (cy + reach > floor - fab.min_wall_mm))
     # Longest run of good samples; a run ends at its last good sample, not at the first bad one
     # (which already lies in a boss's reach).
     best, start, last = (0.0, 0.0), None, None
@@ -321,12 +328,19 @@ def distal_ties(design: Design, geo: Geometry):
 def pad_intervals(design: Design, hw: Hardware) -> dict[str, tuple | None]:
     """Pad recess (x0, x1, z0, z1) of each link in its frame (mm), None where there is none."""
     d, geo = design.dimensions, geometry(design, hw)
+    ex = flexor_exits(design, geo)
+    grow = design.fabrication.tendon_diameter_mm / 2 + FLANGE_MM  # as post_solids makes them
+
+    def posts(*names):
+        return [(e.centre[0], e.centre[1], e.radius_mm + grow) for e in (ex[n] for n in names)]
+
     a, b, _ = _proximal_flexor(design, geo)
     prox = _pad_interval(design, geo, d.proximal_thickness_mm / 2, geo.e_prox1 + 1.0,
-                         d.proximal_length_mm - geo.e_prox2 - 1.0, [(a[:2], b[:2])])
+                         d.proximal_length_mm - geo.e_prox2 - 1.0, [(a[:2], b[:2])], posts("t1", "t2"))
     a, b, _ = _distal_flexor(design, geo)
     h2 = d.distal_thickness_mm / 2
-    dist = _pad_interval(design, geo, h2, geo.e_dist + 1.0, d.distal_length_mm - h2 - 1.0, [(a[:2], b[:2])])
+    dist = _pad_interval(design, geo, h2, geo.e_dist + 1.0, d.distal_length_mm - h2 - 1.0, [(a[:2], b[:2])],
+                         posts("t3"))
     return {"proximal_link": prox, "distal_link": dist}
 
 

@@ -17,8 +17,8 @@ Below this package: :mod:`cadgen.catalog` (data and pure selection for a given r
 :mod:`cadgen.kinetics` (joint travel, actuator requirements).
 """
 
-from .build import assemble, hardware_for, knuckle_radius_mm, with_buildable_bounds, with_buildable_palm
+from .build import assemble, hardware_for, layout_room, with_buildable_bounds, with_buildable_palm
 from .choose import chosen_parts, joint_pin
 
-__all__ = ["assemble", "chosen_parts", "hardware_for", "joint_pin", "knuckle_radius_mm",
+__all__ = ["assemble", "chosen_parts", "hardware_for", "joint_pin", "layout_room",
            "with_buildable_bounds", "with_buildable_palm"]

@@ -11,6 +11,7 @@ from ..dimensions.problem import DEFAULT_BOUNDS
 from ..errors import CadgenError
 from ..geometry.assembly import Assembly, build_assembly, hardware, narrowed_to_layout, routing_bounds
 from ..geometry.layout import joint_layout
+from ..geometry.link_room import LinkRoom, link_room
 from ..geometry.parts import Hardware
 from .choose import chosen_parts
 
@@ -20,10 +21,10 @@ def hardware_for(design: Design, chosen: ChosenParts | None = None) -> Hardware:
     return hardware(design, chosen if chosen is not None else chosen_parts(design))
 
 
-def knuckle_radius_mm(design: Design) -> float:
-    """Radius of the printed joint knuckles for the design's bearing and spring room: where the
-    two fingers' distal joints meet at the symmetry plane."""
-    return joint_layout(design, load.bearing(design.fabrication.bearing)).knuckle_r_mm
+def layout_room(design: Design) -> LinkRoom:
+    """The room the printed parts' layout leaves the link dimensions, for the design's bearing
+    (:mod:`cadgen.geometry.link_room`): what the dims search must keep to be buildable."""
+    return link_room(design, joint_layout(design, load.bearing(design.fabrication.bearing)))
 
 
 def assemble(design: Design) -> Assembly:
