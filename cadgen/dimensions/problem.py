@@ -7,7 +7,8 @@ weighted count of objects not enveloped plus the margin term (< 1, see
 (radius at most half the thinner neighbouring link), the open fingers do not touch, and the
 closed fingers (the last fingertip pose: distal links upright) do not pass through each other:
 their distal joints stay at least the meeting radius (the printed knuckle's, passed in by the
-caller) and half the thicker link from the symmetry plane. Given the layout's room
+caller) and half the thicker link from the symmetry plane; and the routing points, moved with
+their links (:func:`moved_routing`), stay outside the mandrels of their joints. Given the layout's room
 (:func:`cadgen.geometry.link_room.link_room`), the rules the printed parts add are feasibility
 too: the palm's extensor pocket clear of the J1 mandrel slot, the proximal link clear of the
 palm's base at every J1 angle (:mod:`cadgen.geometry.link_room`).
@@ -22,6 +23,7 @@ import numpy as np
 
 from ..design import DIMENSION_PARAMS, Design, Routing
 from ..geometry.link_room import LinkRoom, dimension_room_violation
+from ..limits import channel_radius_mm
 from ..optimize.engine import Problem
 from .coverage import DEPTH_TOL_MM, band_score, open_theta1, prepare, score
 from .limits import limits_violation
@@ -63,7 +65,7 @@ def dimension_violation(design: Design, X: np.ndarray, *, room: LinkRoom | None 
     v += np.maximum(np.maximum(np.maximum(w1, w2) / 2, meet_radius_mm) - x_j2, 0.0)
     if room is not None:
         v += dimension_room_violation(room, X, r1_mm=design.mandrels.r1_mm)
-    return v + limits_violation(design, X)
+    return v + routing_violation(design, X) + limits_violation(design, X)
 
 
 def dimension_problem(design: Design, profiles=None, *, both_approaches: bool = False,
@@ -97,22 +99,50 @@ def dimension_problem(design: Design, profiles=None, *, both_approaches: bool = 
                    violation=lambda X: dimension_violation(design, X, room=room), x0=x0)
 
 
-def apply_dimensions(design: Design, x) -> Design:
-    """The design with new link dimensions and its kinetic parameters kept.
+#: Routing point, the link index its x scales with (0 palm, 2 proximal, 4 distal) and the joints
+#: of its link as (mandrel radius name, joint x in the point's frame as a multiple of the link's
+#: length): the frames of :func:`cadgen.limits.check_routing_clearance`.
+_ROUTING = (("t0_mm", 0, (("r1_mm", 0.0),)),
+            ("t1_mm", 2, (("r1_mm", -1.0), ("r2_mm", 0.0))),
+            ("t2_mm", 2, (("r1_mm", -1.0), ("r2_mm", 0.0))),
+            ("t3_mm", 4, (("r2_mm", -1.0),)))
 
-    Routing x coordinates are scaled with their link's length (t0 with the palm, t1 and t2 with
-    the proximal link, t3 with the distal link) so they stay on the links; routing y are clamped
-    to what the new thicknesses allow (half the thickness plus fabrication.max_boss_mm).
-    """
+
+def moved_routing(design: Design, X) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Routing points (x (N,), y (N,)) after the dimension rows X: x scaled with its link's
+    length (t0 with the palm, t1 and t2 with the proximal link, t3 with the distal link) so they
+    stay on the links; y clamped to what the new thicknesses allow (half the thickness plus
+    fabrication.max_boss_mm)."""
+    X = np.atleast_2d(np.asarray(X, dtype=float))
     old = design.dimension_vector()
-    new = [float(v) for v in x]
     boss = design.fabrication.max_boss_mm
+    out = {}
+    for key, i, _joints in _ROUTING:
+        px, py = getattr(design.routing, key)
+        limit = X[:, i + 1] / 2 + boss
+        out[key] = (px * X[:, i] / old[i], np.clip(py, -limit, limit))
+    return out
 
-    def move(point, length_index):
-        px, py = point
-        limit = new[length_index + 1] / 2 + boss
-        return (px * new[length_index] / old[length_index], float(np.clip(py, -limit, limit)))
 
-    r = design.routing
-    routing = Routing(move(r.t0_mm, 0), move(r.t1_mm, 2), move(r.t2_mm, 2), move(r.t3_mm, 4))
+def routing_violation(design: Design, X) -> np.ndarray:
+    """(N,) mm by which the moved routing points come closer to a joint of their link than its
+    mandrel radius plus the channel radius (the rule every design keeps:
+    :func:`cadgen.limits.check_routing_clearance`)."""
+    X = np.atleast_2d(np.asarray(X, dtype=float))
+    ch = channel_radius_mm(design.fabrication)
+    v = np.zeros(len(X))
+    for key, i, joints in _ROUTING:
+        x, y = moved_routing(design, X)[key]
+        for radius_name, at in joints:
+            need = getattr(design.mandrels, radius_name) + ch
+            v += np.maximum(need - np.hypot(x - at * X[:, i], y), 0.0)
+    return v
+
+
+def apply_dimensions(design: Design, x) -> Design:
+    """The design with new link dimensions, its routing points moved with them
+    (:func:`moved_routing`) and its other kinetic parameters kept."""
+    new = [float(v) for v in x]
+    moved = moved_routing(design, [new])
+    routing = Routing(*((float(mx[0]), float(my[0])) for mx, my in (moved[k] for k, _i, _j in _ROUTING)))
     return dataclasses.replace(design, routing=routing).with_dimension_vector(new)

@@ -177,11 +177,14 @@ def bores(design: Design, hw: Hardware) -> list[Bore]:
 
 
 def check_channel_walls(design: Design, hw: Hardware, meshes: dict[str, trimesh.Trimesh],
-                        extra: list[Bore] | None = None) -> None:
+                        extra: list[Bore] | None = None, *, parts: tuple[str, ...] | None = None) -> None:
     """Every bore of :func:`bores` (and ``extra``) is empty along its centre line and enclosed by
-    at least the minimum wall, measured on the mesh."""
+    at least the minimum wall, measured on the mesh; ``parts`` limits it to those parts' bores
+    (the gate checks all)."""
     wall = design.fabrication.min_wall_mm
     for b in bores(design, hw) + list(extra or []):
+        if parts is not None and b.part not in parts:
+            continue
         mesh = meshes[b.part]
         empty = ~contains(mesh, b.centres)
         if not empty.all():

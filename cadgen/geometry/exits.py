@@ -37,6 +37,7 @@ from scipy.optimize import minimize
 
 from ..design import Design
 from ..errors import StageError
+from ..kinetics.spans import POST_FLANGE_MM
 from ..kinetics.tendon import string_past_disc
 from .layout import joint_ranges
 
@@ -53,8 +54,8 @@ POST_SEGMENTS = 96
 CAP_SEGMENTS = 24
 #: How far an exit fan is cut beyond where its ray leaves the part's outline (mm).
 FAN_OVERRUN_MM = 0.6
-#: How far a post's flanges reach beyond the line on it (mm).
-FLANGE_MM = 0.6
+#: How far a post's flanges reach beyond the line on it (mm; the kinetic search's post rule uses it).
+FLANGE_MM = POST_FLANGE_MM
 #: Extra room kept between an exit fan and the joint's mandrel (mm).
 FAN_KEEP_OUT_MM = 0.05
 #: Longest exit fan ray (mm).
@@ -339,9 +340,19 @@ def _exits(design: Design, palm_x_limits) -> dict[str, Exit]:
     shift = fab.channel_clearance_mm / 2
     jp1, jp2 = np.array([j1, 0.0]), np.array([L1, 0.0])
 
+    # Two posts of one free span lie in the same plane on neighbouring bodies: their solids
+    # (post_solids' outer radius) keep the running clearance apart at every pose.
+    apart = 2 * (radius + fab.tendon_diameter_mm / 2 + FLANGE_MM) + fab.running_clearance_mm
+
     def near(ca, cb, pa, pb):
         """Posts stay within two radii of their routing points."""
         return (max(0.0, math.hypot(*(ca - pa)) - 2 * radius) + max(0.0, math.hypot(*(cb - pb)) - 2 * radius))
+
+    def clear(ca, cb, theta):
+        """How far the posts (a fixed, b on the body turned by theta) come closer than ``apart``."""
+        c, s = np.cos(theta), np.sin(theta)
+        dist = np.hypot(cb[0] * c - cb[1] * s - ca[0], cb[0] * s + cb[1] * c - ca[1])
+        return max(0.0, apart - float(np.min(dist)))
 
     def palm_penalty(ca):
         if palm_x_limits is None:
@@ -352,7 +363,7 @@ def _exits(design: Design, palm_x_limits) -> dict[str, Exit]:
 
     c2, c3, err2 = _fit_pair(np.asarray(e2.centre) - jp2, e2.side, np.asarray(e3.centre), -e3.side,
                              th2, arm2, radius=radius, mandrel_r=design.mandrels.r2_mm,
-                             penalty=lambda ca, cb: near(ca, cb, p2 - jp2, p3),
+                             penalty=lambda ca, cb: near(ca, cb, p2 - jp2, p3) + clear(ca, cb, th2),
                              misses=_miss_fn(e2, e3, jp2, np.zeros(2)))
     c2w = c2 + jp2
 
@@ -362,7 +373,7 @@ def _exits(design: Design, palm_x_limits) -> dict[str, Exit]:
             return 10.0
         turn = (max(0.0, MIN_TURN_RAD - _turn_margin(free["t1"], g1 + math.pi, e1.side))
                 + max(0.0, MIN_TURN_RAD - _turn_margin(free["t2"], g1, e2.side)))
-        return palm_penalty(ca) + near(ca, cb, p0 - jp1, p1) + turn
+        return palm_penalty(ca) + near(ca, cb, p0 - jp1, p1) + clear(ca, cb, th1) + turn
 
     c0, c1, err1 = _fit_pair(np.asarray(e0.centre) - jp1, e0.side, np.asarray(e1.centre), -e1.side,
                              th1, arm1, radius=radius, mandrel_r=design.mandrels.r1_mm, penalty=j1_penalty,

@@ -25,10 +25,22 @@ def _wrap(a):
     return (a + np.pi) % (2.0 * np.pi) - np.pi
 
 
+#: How far a post's flanges reach beyond the line on it (mm): the post's solid has the radius
+#: R + d/2 + POST_FLANGE_MM (R: the line's centre-line radius about it, d: the line's diameter).
+POST_FLANGE_MM = 0.6
+
+
 def span_turns(params, lengths, theta1, theta2, *, entry) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """(lowest, highest) turn (rad) from each routing point's channel direction to its free span's
     direction over the samples ``theta1`` (for t0, t1) and ``theta2`` (for t2, t3); arrays (N,).
     ``params``: (N, 16) kinetic rows, ``lengths``: (3,) or (N, 3)."""
+    return {name: lo_hi for name, (lo_hi, _g, _p) in _spans(params, lengths, theta1, theta2, entry=entry).items()}
+
+
+def _spans(params, lengths, theta1, theta2, *, entry):
+    """Per routing point: ((lowest, highest) turn (N,), channel direction g (N, 1), the point
+    (x, y) (N, 1) each in its part's frame with the joint at the origin: t0 palm and t1 proximal
+    link about J1, t2 proximal link and t3 distal link about J2)."""
     P = np.atleast_2d(np.asarray(params, dtype=float))
     L = np.asarray(lengths, dtype=float)
     L = np.broadcast_to(L, (len(P), 3)) if L.ndim == 1 else L
@@ -52,11 +64,39 @@ def span_turns(params, lengths, theta1, theta2, *, entry) -> dict[str, tuple[np.
         "t2": (np.arctan2(seg2.ua_y, seg2.ua_x), g12),
         "t3": (np.arctan2(seg2.ub_y, seg2.ub_x) - th2 + np.pi, np.arctan2(-q3y, -q3x)),
     }
+    points = {"t0": (t0x, t0y), "t1": (q1x, q1y), "t2": (t2x, t2y), "t3": (q3x, q3y)}
     out = {}
     for name, (phi, g) in free.items():
         turn = _wrap(phi - g)
-        out[name] = (turn.min(axis=1), turn.max(axis=1))
+        g = np.broadcast_to(g, (len(P), 1))
+        out[name] = ((turn.min(axis=1), turn.max(axis=1)), g, points[name])
     return out
+
+
+def post_gap_violation(params, lengths, theta1, theta2, *, entry, radius_mm: float, tendon_d_mm: float,
+                       clearance_mm: float) -> np.ndarray:
+    """(N,) mm by which the exit posts of one free span (t0 on the palm and t1 on the proximal
+    link over ``theta1``; t2 on the proximal link and t3 on the distal link over ``theta2``) come
+    closer than their solids' radii plus ``clearance_mm``: both lie in the flexor plane on
+    neighbouring bodies. The posts stand where the printed parts first put them, on the side the
+    line turns, 2R / (1 + cos(range / 2)) from the point towards the middle of the turn (the
+    equal-ripple place of :func:`cadgen.geometry.exits`)."""
+    spans = _spans(params, lengths, theta1, theta2, entry=entry)
+    centres = {}
+    for name, ((lo, hi), g, (px, py)) in spans.items():
+        side = np.where(lo + hi >= 0.0, 1.0, -1.0)[:, None]
+        mid = g + ((lo + hi) / 2)[:, None]
+        a = 2.0 * radius_mm / (1.0 + np.cos(((hi - lo) / 2)[:, None]))
+        centres[name] = (px - side * a * np.sin(mid), py + side * a * np.cos(mid))
+    apart = 2.0 * (radius_mm + tendon_d_mm / 2 + POST_FLANGE_MM) + clearance_mm
+    v = 0.0
+    for fixed, moving, theta in (("t0", "t1", theta1), ("t2", "t3", theta2)):
+        (ax, ay), (bx, by) = centres[fixed], centres[moving]
+        th = np.asarray(theta, dtype=float)[None, :]
+        c, s = np.cos(th), np.sin(th)
+        dist = np.hypot(bx * c - by * s - ax, bx * s + by * c - ay)
+        v = v + np.maximum(apart - dist.min(axis=1), 0.0)
+    return v
 
 
 def exit_violation(turns: dict[str, tuple[np.ndarray, np.ndarray]], *, radius_mm: float,

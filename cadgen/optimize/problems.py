@@ -35,7 +35,7 @@ from ..limits import MAX_PRETENSION_RAD
 from ..errors import DesignError
 from ..kinetics.behaviour import behaviour_violation
 from ..kinetics.cost import CostConfig, cost, design_lengths
-from ..kinetics.spans import exit_violation, joint_samples, span_turns
+from ..kinetics.spans import exit_violation, joint_samples, post_gap_violation, span_turns
 from ..kinetics.torques import routing_points
 from .engine import Problem
 
@@ -151,6 +151,9 @@ def kinetic_violation(params: np.ndarray, design: Design, cfg: CostConfig | None
     turns = span_turns(P, lengths, th1, th2, entry=design.model.flexor_entry)
     v += exit_violation(turns, radius_mm=fab.min_bend_radius_mm + fab.tendon_diameter_mm / 2,
                         max_miss_mm=fab.max_arm_error_mm, min_turn_rad=EXIT_MIN_TURN_RAD)
+    v += post_gap_violation(P, lengths, th1, th2, entry=design.model.flexor_entry,
+                            radius_mm=fab.min_bend_radius_mm + fab.tendon_diameter_mm / 2,
+                            tendon_d_mm=fab.tendon_diameter_mm, clearance_mm=fab.running_clearance_mm)
     for k, joints in ((0, ((j1x, 0.0, r1),)),
                       (1, ((j1x, 0.0, r1), (j2x, j2y, r2))),
                       (2, ((j1x, 0.0, r1), (j2x, j2y, r2))),
