@@ -55,6 +55,18 @@ def test_box_mesh_gives_the_rectangles_result(tmp_path):
                  evaluate(design, [Profile("r", "rectangle", 50.0, 70.0)], both_approaches=True))
 
 
+def test_box_turned_about_its_height_axis_is_a_polygon_not_a_circle(tmp_path):
+    """The corners of a turned box all lie on one circle; the profile must stay the box's
+    (symmetrised) outline, not the circle through its corners."""
+    path = tmp_path / "carton.stl"
+    box = trimesh.creation.box(extents=(34.0, 52.0, 90.0))
+    box.apply_transform(trimesh.transformations.rotation_matrix(0.3, [0.0, 0.0, 1.0]))
+    box.export(path)
+    prof = mesh_profile(path)
+    assert prof.shape == "polygon" and len(prof.vertices) == 8
+    assert max(prof.width_mm, prof.height_mm) < math.hypot(34.0, 52.0) - 1.0
+
+
 def test_height_axis_from_sidecar_and_csv_column(tmp_path):
     trimesh.creation.box(extents=(50.0, 70.0, 140.0)).export(tmp_path / "box.stl")
     (tmp_path / "box.toml").write_text('name = "tea box"\nheight_axis = "x"\nweight = 3\n')

@@ -13,7 +13,9 @@ Default height axis: the mesh's longest axis (of its axis-aligned bounding box).
 row's ``height_axis`` column says otherwise.
 
 The outline becomes the exact profile where it is one: a circle when every hull vertex lies on
-one circle about the outline's centre (a tessellated cylinder's vertices do), a rectangle when
+one circle about the outline's centre and the vertices are dense on it (a tessellated cylinder's
+are; the corners of a box turned about its height axis lie on one circle too, but far apart),
+a rectangle when
 the hull fills its bounding box (a box); otherwise a convex polygon made symmetric about the
 approach axis (the closing model's objects are symmetric) and, above ``MAX_POLYGON_VERTICES``,
 replaced by the circumscribed polygon of that many support lines (it contains the outline).
@@ -36,6 +38,7 @@ AXES = ("x", "y", "z")
 #: A mesh whose largest size falls outside this range is most likely in other units.
 PLAUSIBLE_SIZE_MM = (5.0, 1000.0)
 CIRCLE_TOL = 1e-3  # hull vertex radii may differ by this fraction of the radius
+CIRCLE_SAGITTA = 0.01  # deepest side of a circle's polygon, as a fraction of the radius
 RECTANGLE_FILL = 0.999  # hull area / bounding-box area above which the outline is a rectangle
 MAX_POLYGON_VERTICES = 64
 
@@ -91,7 +94,12 @@ def outline_profile(outline, *, name: str, weight: float, source: str) -> Profil
     pts = np.asarray(outline, dtype=float)
     width, height = (float(v) for v in pts.max(axis=0) - pts.min(axis=0))
     radii = np.hypot(pts[:, 0], pts[:, 1])
-    if radii.max() - radii.min() <= CIRCLE_TOL * radii.max() and len(pts) >= 8:
+    angles = np.sort(np.arctan2(pts[:, 1], pts[:, 0]))
+    gap = float(np.max(np.diff(np.concatenate([angles, angles[:1] + 2 * math.pi]))))
+    # A circle: every vertex on one circle, and no side cutting deeper into it than CIRCLE_SAGITTA
+    # of its radius (a cylinder of >= 23 sections; a turned box's corners also lie on one circle).
+    if (radii.max() - radii.min() <= CIRCLE_TOL * radii.max()
+            and 1.0 - math.cos(gap / 2) <= CIRCLE_SAGITTA):
         d = float(2 * radii.max())
         return Profile(name, "circle", d, d, weight, source + ", a circle")
     x, y = pts[:, 0], pts[:, 1]
