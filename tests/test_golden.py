@@ -1,6 +1,6 @@
 """Golden outputs: the pipeline on a small fixed budget hashes exactly as recorded.
 
-The command ``cadgen gripper templates/default.toml --budget-s 5 --seed 0`` is run in a fresh
+The command ``cadgen gripper templates/default.toml --budget-s 2 --seed 0`` is run in a fresh
 process and the SHA-256 of every STL, the 3MF plate, the three BOM files and design.toml are
 compared with ``tests/data/golden.json``. A refactor that must not change any result keeps this
 test passing unchanged; a change that is meant to alter the outputs regenerates the file and
@@ -24,7 +24,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 GOLDEN = ROOT / "tests" / "data" / "golden.json"
 TEMPLATE = "templates/default.toml"
-BUDGET_S = "5"
+BUDGET_S = "2"
 SEED = "0"
 HASHED = ("plate.3mf", "bom.csv", "bom.json", "bom.md", "design.toml")
 

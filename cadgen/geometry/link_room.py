@@ -84,9 +84,12 @@ def _pocket_reach(room: LinkRoom, offset: float) -> float:
 
 
 def pocket_clearance_mm(room: LinkRoom, palm_thickness_mm, r1_mm) -> np.ndarray:
-    """(N,) distance from the extensor pocket's walled zone to the J1 mandrel slot, less nothing:
-    >= 0 when the wall stays solid. The pocket's top lies min_wall below the palm bar's underside
-    (y = -w0/2 - wall); its axis sqrt(cut_r^2 - r1^2) + drop_inset inboard of J1."""
+    """(N,) distance (mm) from the extensor pocket's walled zone (its radius plus the minimum
+    wall, from its top down) to the J1 mandrel slot in the nearer slotted plane: >= 0 when the
+    wall stays solid. The pocket's top lies a wall below the palm bar's underside
+    (y = -w0/2 - wall); its axis lies sqrt(cut_r^2 - r1^2) + drop_inset inboard of J1. The gate
+    samples the same wall on rings from 0.1 mm below the top, so it can pass a design this
+    refuses by less than that."""
     h0 = np.asarray(palm_thickness_mm, dtype=float) / 2
     r1 = np.broadcast_to(np.asarray(r1_mm, dtype=float), h0.shape)
     depth = h0 + room.min_wall_mm  # the pocket's top below J1's axis
