@@ -20,10 +20,9 @@ from cadgen.geometry.link_room import base_clearance_mm, max_r1_for_pocket_mm, p
 from cadgen.geometry.parts import palm
 from cadgen.geometry.validate import check_interference, check_joint_walls, check_solid, to_trimesh
 from cadgen.kinetics.cost import design_lengths
-from cadgen.kinetics.spans import post_gap_violation
+from cadgen.kinetics.spans import joint_samples, post_gap_violation
 from cadgen.kinetics.travel import open_pose
 from cadgen.optimize.problems import EXIT_SAMPLE_MARGIN_RAD, EXIT_SAMPLE_STEP_RAD, default_bounds
-from cadgen.kinetics.spans import joint_samples
 from cadgen.parts import assemble, hardware_for, layout_room, with_buildable_bounds, with_buildable_palm
 
 ROOT = Path(__file__).resolve().parents[1]
