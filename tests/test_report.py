@@ -72,7 +72,17 @@ def test_verdict_margins_match_design_json(first_run):
         status = re.search(r"\*\*([A-Z][^*]*)\*\*", rows[check]).group(1)
         expected = ("FAIL" if not ok else "PASS, with a caution" if key == "no_snap" and jumps else "PASS")
         assert status == expected, (check, status)
-    works = all(b["behaviour"][k]["passed"] and simulated[k] for k in names.values())
+    set_runs = doc["simulation"]["set_checks"]["runs"]
+    set_row = next(r for r in md.splitlines() if r.startswith("| Envelops the set with the force margin"))
+    if not set_runs:
+        assert "not run" in set_row
+    else:
+        set_status = re.search(r"\*\*([A-Z][^*]*)\*\*", set_row).group(1)
+        assert set_status == ("PASS" if all(r["envelops"] for r in set_runs) else "FAIL")
+    for r in set_runs:
+        assert f"{r['name']} at {r['depth_mm']:.1f} mm depth: {r['outcome']}" in set_row
+    works = (all(b["behaviour"][k]["passed"] and simulated[k] for k in names.values())
+             and all(r["envelops"] for r in set_runs))
     assert md.count("Verdict: the design works.") == int(works)
     assert md.count("does NOT work") == int(not works)
     (onset,) = _one(r"closing starts at ([\d.]+) N", md)

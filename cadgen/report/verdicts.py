@@ -3,7 +3,9 @@
 Five checks, each judged twice: by the kinetic model's behaviour margins (snap stage, the
 design with catalog springs; a margin > 0 passes) and by the quasi-static closing simulation
 (simulate stage). A check passes when both agree; a caution is a pass with something a builder
-should know (a jump onto an object). A later check, such as a dynamic (MuJoCo) simulation,
+should know (a jump onto an object). The object set's force margin is judged by the simulation
+alone (its closings on the set's objects at (1 - margin) x f_envel; the kinetic search holds the
+margin on the model's poses only). A later check, such as a dynamic (MuJoCo) simulation,
 appears as its own row: its stage record either has a ``verdict()`` method returning a
 :class:`Verdict`, or a ``passes`` key in its JSON.
 
@@ -181,12 +183,29 @@ def _verify_summary(data: dict) -> str:
     return "; ".join(parts) or "see verify.json"
 
 
+#: The row of the object set's force-margin check.
+SET_CHECK = "Envelops the set with the force margin"
+
+
+def set_verdict(design: Design, b: dict, sim) -> Verdict:
+    """The object set's check: the smallest and largest enveloped objects, closed on at the middle
+    of their depth bands by the simulation with only (1 - margin) x f_envel."""
+    checks = sim.set_checks
+    margin, force = checks["envelop_force_margin"], checks["f_max_n"]
+    model = (f"{_margin(b, 'envelops')}: the kinetic search holds the enveloping condition at (1 − {margin:g}) × "
+             f"f_envel = {force:g} N on the model's enveloping poses, not on the set's objects")
+    if not checks["runs"]:
+        return Verdict(SET_CHECK, "not run", model, "no object of the set is enveloped")
+    text = "; ".join(f"{r['name']} at {r['depth_mm']:.1f} mm depth: {r['outcome']}" for r in checks["runs"])
+    return Verdict(SET_CHECK, _status(checks["all_envelop"]), model, f"at {force:g} N: {text}")
+
+
 def verdicts(design: Design, results: dict) -> list[Verdict]:
-    """The five behaviour checks, then the dynamic check."""
+    """The five behaviour checks, the object set's force margin, then the dynamic check."""
     b = results["snap"].behaviour_after
     sim = results["simulate"]
     return [_opens(design, b, sim), _closes(design, b, sim), _releases(b, sim), _envelops(design, b, sim),
-            _no_snap(b, sim), verify_verdict(results.get("verify"))]
+            _no_snap(b, sim), set_verdict(design, b, sim), verify_verdict(results.get("verify"))]
 
 
 def headline(rows: list[Verdict]) -> tuple[bool, str]:
