@@ -118,6 +118,10 @@ class BuildResult(JsonRecord):
     vitamins: list
     files: list
     renders: dict
+    tendon: dict  # as-built flexor arms against the model (cadgen.geometry.asbuilt)
+    orientation: dict  # print orientation per part (cadgen.geometry.orient)
+    files_checked: dict  # the printable files as read back (cadgen.geometry.filecheck)
+    slicing: dict | None  # the slicer's estimates, when the build sliced (cadgen.geometry.slicer)
 
 
 @dataclass(frozen=True)

@@ -254,6 +254,7 @@ class BuildStage(_NothingToRestore):
         renders = {Path(f).stem: f for f in files if f.startswith("render/") and f.endswith(".png")}
         data = {k: v for k, v in summary.items() if k != "files"}
         data.update(files=files, renders=renders)
+        data.setdefault("slicing", None)
         return BuildResult.from_json(json.loads(json.dumps(data))), files
 
     def summary(self, r: BuildResult) -> str:

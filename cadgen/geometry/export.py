@@ -22,14 +22,18 @@ from .. import atomic, outdir
 from ..design import Design
 from ..errors import StageError
 from ..kinetics.travel import open_pose
+from .asbuilt import as_built, check_arms
 from .assembly import Assembly, closed_pose, placed
 from .assembly_check import (check_fingers, check_insertions, check_legs, check_nut_and_heads, check_shoulders,
                              check_tendons, insertions, measured_fits)
-from .channels import check_channel_walls, check_palm_flexor_layout
+from .channels import check_channel_walls, check_exit_posts, check_palm_flexor_layout
 from .exploded import render_exploded_finger, render_joint
+from .filecheck import check_written, clean
 from .gltf import GltfMesh, glb_bytes
+from .orient import choose, oriented, placement
 from .render import COLOURS, METAL, render_assembly, render_part
-from .validate import check_interference, check_joint_walls, check_routing_walls, check_solid
+from .slicer import slice_build
+from .validate import check_interference, check_joint_walls, check_solid
 
 #: Build plate (mm) and the gap kept between parts on it.
 BED_MM = 200.0
@@ -43,13 +47,15 @@ def gate(design: Design, assembly: Assembly) -> dict:
     check_palm_flexor_layout(design, assembly.hardware)
     solids = {p.name: p.solid for p in assembly.printed}
     meshes = {name: check_solid(name, s) for name, s in solids.items()}
-    check_routing_walls(design, assembly.hardware, meshes)
+    check_exit_posts(design, assembly.hardware, meshes)
     check_joint_walls(design, assembly.hardware, meshes)
     check_channel_walls(design, assembly.hardware, meshes)
     worst = check_interference(design, assembly.hardware, solids)
+    tendon = as_built(design, assembly)
+    check_arms(design, tendon)
     return {"parts": {n: {"volume_mm3": round(s.volume(), 3), "triangles": len(meshes[n].faces)}
                       for n, s in solids.items()},
-            "max_neighbour_overlap_mm3": round(worst, 6),
+            "max_neighbour_overlap_mm3": round(worst, 6), "tendon": tendon,
             "assembly_check": assembly_check(design, assembly, solids, meshes)}
 
 
@@ -79,36 +85,10 @@ def mesh_arrays(solid: Manifold) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(m.vert_properties, dtype=float)[:, :3], np.asarray(m.tri_verts, dtype=np.int64)
 
 
-def _rotation_to(n, target) -> np.ndarray:
-    """3x3 rotation taking the unit vector n onto the unit vector target (Rodrigues)."""
-    n, t = np.asarray(n, float), np.asarray(target, float)
-    v, c = np.cross(n, t), float(np.dot(n, t))
-    if c < -1.0 + 1e-12:  # opposite: half a turn about any axis normal to n
-        axis = np.cross(n, [1.0, 0.0, 0.0])
-        if np.linalg.norm(axis) < 1e-6:
-            axis = np.cross(n, [0.0, 1.0, 0.0])
-        axis /= np.linalg.norm(axis)
-        return 2.0 * np.outer(axis, axis) - np.eye(3)
-    vx = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
-    return np.eye(3) + vx + vx @ vx / (1.0 + c)
-
-
 def lay_flat(solid: Manifold) -> Manifold:
-    """The solid turned so that its largest planar face lies on z = 0 (printing on its flattest
-    face), centred on the origin in x and y."""
-    v, faces = mesh_arrays(solid)
-    mesh = trimesh.Trimesh(vertices=v, faces=faces, process=False)
-    if len(mesh.facets):
-        normal = mesh.facets_normal[int(np.argmax(mesh.facets_area))]
-    else:
-        normal = mesh.face_normals[int(np.argmax(mesh.area_faces))]
-    m = np.zeros((3, 4))
-    m[:, :3] = _rotation_to(normal, [0.0, 0.0, -1.0])
-    turned = solid.transform(m)
-    box = turned.bounding_box()
-    lo, hi = np.array(box[:3]), np.array(box[3:])
-    centre = (lo + hi) / 2
-    return turned.translate((-float(centre[0]), -float(centre[1]), -float(lo[2])))
+    """The solid in its print orientation (:func:`cadgen.geometry.orient.choose`: a flat face on
+    the bed, support-free where possible), centred on the origin in x and y, float32-clean."""
+    return clean(oriented(solid, choose(solid)))
 
 
 def stl_bytes(meshes) -> bytes:
@@ -169,7 +149,8 @@ def threemf_bytes(objects: list[tuple[str, Manifold]]) -> bytes:
     parts = []
     for i, (name, solid) in enumerate(objects, start=1):
         v, fc = mesh_arrays(solid)
-        verts = "".join(f'<vertex x="{x:.5f}" y="{y:.5f}" z="{z:.5f}"/>' for x, y, z in v)
+        v = v.astype(np.float32)  # the values the STLs hold too (the solids are float32-clean)
+        verts = "".join(f'<vertex x="{x!r}" y="{y!r}" z="{z!r}"/>' for x, y, z in v.tolist())
         tris = "".join(f'<triangle v1="{a}" v2="{b}" v3="{c}"/>' for a, b, c in fc)
         parts.append((i, name, f'<object id="{i}" name="{name}" type="model"><mesh><vertices>{verts}'
                                f'</vertices><triangles>{tris}</triangles></mesh></object>'))
@@ -214,35 +195,44 @@ BUILD_CLAIMS = ("stl", "render", "plate.3mf", "assembly.stl", "assembly_open.glb
 
 
 def write_build(design: Design, assembly: Assembly, out_dir: str | Path, *, renders: bool = True,
-                unbuildable: list[str] | tuple[str, ...] = (), force: bool = False) -> dict:
+                slice_parts: bool = False, unbuildable: list[str] | tuple[str, ...] = (),
+                force: bool = False) -> dict:
     """Gate ``assembly`` (built for ``design``), then write ``out_dir``: stl/<part>.stl, plate.3mf,
     assembly.stl (open pose), assembly_open.glb and assembly_closed.glb, render/*.png and
-    build.json. Only the files a previous build wrote
-    there are replaced (stale ones vanish); see :mod:`cadgen.outdir` for what else is refused.
-    ``unbuildable``: the reasons a user chose to build anyway
+    build.json; with ``slice_parts`` the STLs and the plate are sliced
+    (:mod:`cadgen.geometry.slicer`) and the estimates go into build.json. Only the files a
+    previous build wrote there are replaced (stale ones vanish); see :mod:`cadgen.outdir` for
+    what else is refused. ``unbuildable``: the reasons a user chose to build anyway
     (:func:`cadgen.parts.buildable.require_buildable`), kept in build.json."""
     with outdir.open_out_dir(out_dir, command="build", claims=BUILD_CLAIMS, force=force) as out:
         summary = gate(design, assembly)
         return write_build_files(design, assembly, out.staging, summary, renders=renders,
-                                 unbuildable=unbuildable)
+                                 unbuildable=unbuildable, slice_parts=slice_parts)
 
 
 def write_build_files(design: Design, assembly: Assembly, folder: Path, summary: dict, *,
-                      renders: bool = True, unbuildable: list[str] | tuple[str, ...] = ()) -> dict:
+                      renders: bool = True, unbuildable: list[str] | tuple[str, ...] = (),
+                      slice_parts: bool = False) -> dict:
     """Write the build files of a gated ``assembly`` (``summary`` from :func:`gate`) into the
-    fresh folder ``folder``; return build.json's content."""
+    fresh folder ``folder``; return build.json's content. Every part is laid in its print
+    orientation (:mod:`cadgen.geometry.orient`) and cleaned for float32; every printable file is
+    read back and checked as written (:mod:`cadgen.geometry.filecheck`)."""
     summary = {**summary, "unbuildable": list(unbuildable)}
     tmp = Path(folder)
     (tmp / "stl").mkdir()
-    flat = {p.name: lay_flat(p.solid) for p in assembly.printed}
+    orientation = {p.name: choose(p.solid) for p in assembly.printed}
+    flat = {p.name: clean(oriented(p.solid, orientation[p.name])) for p in assembly.printed}
     for name, solid in flat.items():
         atomic.write_bytes(tmp / "stl" / f"{name}.stl", stl_bytes([mesh_arrays(solid)]))
-    plate = plate_objects(flat, {p.name: p.quantity for p in assembly.printed})
+    plate = [(n, clean(s)) for n, s in plate_objects(flat, {p.name: p.quantity for p in assembly.printed})]
     atomic.write_bytes(tmp / "plate.3mf", threemf_bytes(plate))
     th_open, th_closed = open_pose(design.model), closed_pose(design)
     at_open = placed(design, assembly, *th_open)
-    atomic.write_bytes(tmp / "assembly.stl", stl_bytes([mesh_arrays(s) for _, s in at_open]))
+    atomic.write_bytes(tmp / "assembly.stl", stl_bytes([mesh_arrays(clean(s)) for _, s in at_open]))
     files = ["stl/" + f"{n}.stl" for n in flat] + ["plate.3mf", "assembly.stl"]
+    # Read every printable file back: what a user gets must pass, not only the solids.
+    checked = check_written(tmp, [f for f in files if f.endswith(".stl")], "plate.3mf",
+                            one_body={"assembly.stl": False})
     for label, pose in (("open", th_open), ("closed", th_closed)):
         atomic.write_bytes(tmp / f"assembly_{label}.glb", assembly_glb(placed(design, assembly, *pose)))
         files.append(f"assembly_{label}.glb")
@@ -261,7 +251,13 @@ def write_build_files(design: Design, assembly: Assembly, folder: Path, summary:
                             f" (theta1 = {math.degrees(pose[0]):.0f} deg, theta2 = {math.degrees(pose[1]):.0f} deg)",
                             tmp / "render" / f"assembly_{label}.png")
             files.append(f"render/assembly_{label}.png")
-    summary = {"design": design.name, **summary, "files": files,
+    solids = {p.name: p.solid for p in assembly.printed}
+    print_info = {n: {**o.to_json(), "stl": f"stl/{n}.stl",
+                      "translation_mm": [round(float(v), 9) for v in placement(solids[n], o)]}
+                  for n, o in orientation.items()}
+    sliced = slice_build(tmp, print_info) if slice_parts else None
+    summary = {"design": design.name, **summary, "files": files, "files_checked": checked,
+               "orientation": print_info, **({"slicing": sliced} if sliced is not None else {}),
                "vitamins": [[v.kind, v.part_id, v.quantity, v.length_mm, v.note] for v in assembly.vitamins]}
     atomic.write_text(tmp / "build.json", json.dumps(summary, indent=1, sort_keys=True) + "\n")
     return summary

@@ -22,8 +22,9 @@ PRINT_SETTINGS = (
     ("Nozzle / layer height", "0.4 mm / 0.2 mm (0.12 mm for the distal links if the channels clog)"),
     ("Walls", "3 perimeters (1.2 mm, the minimum wall the parts are checked for)"),
     ("Infill", "40 % gyroid; 100 % around the joints is automatic through the perimeters"),
-    ("Orientation", "as exported: every STL lies on its flattest face"),
-    ("Supports", "none for the links; enable 'touching build plate' supports for the palm's spring pocket"),
+    ("Orientation", "as exported: every STL lies on a flat face chosen for contact and overhangs"
+                    " (print orientation table)"),
+    ("Supports", "only for the parts the print orientation table marks; otherwise off"),
     ("Fits", "pins and bearings press fits, spring legs and nuts slip fits, turning faces and coils running"
              " fits: fabrication.press/slip/running_clearance_mm, calibrate on a test joint"),
 )

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from .. import atomic
 from . import sections as s
+from .asbuilt import asbuilt_section, printing_section
 from .assembly_steps import joint_assembly_blocks
 from .blocks import Block, images, render_html, render_markdown
 from .plots import plot_torque_ratios
@@ -29,8 +30,10 @@ SECTIONS = (
     ("coverage", s.coverage_blocks),
     ("design", s.design_blocks),
     # as-built moment arms against the model belong here, after the design
+    ("asbuilt", asbuilt_section),  # the flexor's arms through the built parts, S and margins with them
     ("actuator", s.actuator_blocks),  # the actuator's operating point extends this section
     ("parts", s.parts_blocks),  # print orientation and slicer figures extend this section
+    ("printing", printing_section),  # print orientation per part, slicer estimates
     ("bom", s.bom_blocks),
     ("joints", lambda ctx: joint_assembly_blocks(ctx, Block)),  # exploded view, per-joint pictures, steps
     ("assembly", s.assembly_blocks),
