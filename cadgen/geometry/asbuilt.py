@@ -59,6 +59,7 @@ def as_built(design: Design, assembly: Assembly) -> dict:
             "arm1_mm": round(line.arm1_mm, 6), "model_arm1_mm": round(m1, 6), "error1_mm": round(d1[-1], 6),
             "arm2_mm": round(line.arm2_mm, 6), "model_arm2_mm": round(m2, 6), "error2_mm": round(d2[-1], 6),
             "leaves_part_mm": {k: round(v, 4) for k, v in line.leave_mm.items()},
+            "passes_point_mm": {k: round(v, 4) for k, v in line.passes_mm.items()},
             "line_length_mm": round(line.length_mm, 4),
         })
     d1, d2 = np.array(d1), np.array(d2)
@@ -97,11 +98,12 @@ def check_arms(design: Design, doc: dict) -> None:
         return
     joint, pose, err = worst
     a, b = SPANS[joint]
-    leave = pose["leaves_part_mm"]
-    point = a if leave[a] >= leave[b] else b
+    leave, miss = pose["leaves_part_mm"], pose["passes_point_mm"]
+    point = a if miss[a] >= miss[b] else b
     key = "1" if joint == "J1" else "2"
     raise StageError("build", f"flexor exit at routing point {point}: the as-built moment arm at {joint} is"
                               f" {pose[f'arm{key}_mm']:.3f} mm against the model's {pose[f'model_arm{key}_mm']:.3f}"
                               f" mm (error {err:+.3f} mm > fabrication.max_arm_error_mm = {limit:g}) at theta1 ="
                               f" {pose['theta1_deg']:.1f} deg, theta2 = {pose['theta2_deg']:.1f} deg; the line"
-                              f" leaves its part {leave[point]:.2f} mm from {point}")
+                              f" passes {miss[point]:.2f} mm from {point} and leaves its part"
+                              f" {leave[point]:.2f} mm from it")

@@ -75,6 +75,7 @@ class LinePath:
     arm2_mm: float
     length_mm: float
     leave_mm: dict[str, float]  # distance from t_i of where the line leaves / meets its part
+    passes_mm: dict[str, float]  # distance of the line from t_i (0: it runs through the point)
 
 
 def grow(section: CrossSection, radius_mm: float) -> list[np.ndarray]:
@@ -169,8 +170,9 @@ def solve(design: Design, sections: Sections, theta1: float, theta2: float) -> L
     t = [np.asarray(p) for p in route[1:5]]
     leave = {"t0": _last_of(pts, who, ("palm",), t[0]), "t1": _first_of(pts, who, ("proximal_link",), t[1]),
              "t2": _last_of(pts, who, ("proximal_link",), t[2]), "t3": _first_of(pts, who, ("distal_link",), t[3])}
+    passes = {f"t{i}": float(_dist_to_polyline(t[i][None, :], list(pts))[0]) for i in range(4)}
     return LinePath(theta1=theta1, theta2=theta2, points=pts, owners=who, arm1_mm=arm1, arm2_mm=arm2,
-                    length_mm=total, leave_mm=leave)
+                    length_mm=total, leave_mm=leave, passes_mm=passes)
 
 
 def _shortest(start, end, spine, mandrels, world, theta1, theta2):

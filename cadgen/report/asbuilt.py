@@ -31,11 +31,11 @@ def tendon_blocks(build, block) -> list:
         rows = [[p["pose_set"], round(p["theta1_deg"], 1), round(p["theta2_deg"], 1),
                  round(p["model_arm1_mm"], 3), round(p["arm1_mm"], 3), round(p["error1_mm"], 3),
                  round(p["model_arm2_mm"], 3), round(p["arm2_mm"], 3), round(p["error2_mm"], 3),
-                 round(max(p["leaves_part_mm"]["t0"], p["leaves_part_mm"]["t1"]), 2)]
+                 round(max(p["passes_point_mm"].values()), 2)]
                 for p in t["poses"]]
         out.append(block("table", (["pose set", "θ1 (deg)", "θ2 (deg)", "J1 model (mm)", "J1 built (mm)",
                                     "J1 error (mm)", "J2 model (mm)", "J2 built (mm)", "J2 error (mm)",
-                                    "J1 span leaves its parts, farthest from t0/t1 (mm)"], rows)))
+                                    "line's largest miss of t0–t3 (mm)"], rows)))
         rows = [["S (Alg. 1)", t["S"]["model"], t["S"]["as_built"]]]
         rows += [[f"behaviour margin: {k}", v["model"], v["as_built"]] for k, v in t["behaviour_margins"].items()]
         out.append(block("table", (["", "model arms", "as-built arms"], rows)))
