@@ -173,6 +173,23 @@ def test_prusaslicer_slices_a_written_part(velo, tmp_path):
     assert est["print_time_s"] > 0 and est["filament_mm"] > 0
 
 
+@pytest.mark.skipif(find_slicer() is None, reason="prusa-slicer is not installed (optional tool)")
+def test_prusaslicer_slices_every_written_part_and_the_plate(first_run):
+    import json
+
+    from cadgen.geometry.slicer import slice_build
+
+    out, _records, _logs = first_run
+    orientation = json.loads((out / "build.json").read_text())["orientation"]
+    assert set(orientation) == {"palm", "proximal_link", "distal_link"}
+    sliced = slice_build(out, orientation)
+    assert sliced["available"] is True
+    for name, est in [*sliced["parts"].items(), ("plate", sliced["plate"])]:
+        assert est["print_time_s"] > 0 and est["filament_mm"] > 0, name
+        if name != "plate":
+            assert est["supports"] == orientation[name]["supports_needed"], name
+
+
 def test_without_the_slicer_the_build_says_so_in_one_line(tmp_path, monkeypatch):
     from cadgen.geometry.slicer import slice_build
 
