@@ -119,6 +119,7 @@ class BuildResult(JsonRecord):
     files: list
     renders: dict
     tendon: dict  # as-built flexor arms against the model (cadgen.geometry.asbuilt)
+    constraint: dict  # the coupling the routed constraint tendon holds (cadgen.geometry.constraint_path)
     orientation: dict  # print orientation per part (cadgen.geometry.orient)
     files_checked: dict  # the printable files as read back (cadgen.geometry.filecheck)
     slicing: dict | None  # the slicer's estimates, when the build sliced (cadgen.geometry.slicer)

@@ -79,12 +79,24 @@ def test_constraint_and_flexor_lengths_by_hand(velo):
     paths = tendon_paths(design, asm.hardware, extension_spring(ext.part_id))
     th1, th2 = open_pose(design.model)  # 20 deg, 70 deg
     rc, L1 = design.mandrels.constraint_r_mm, design.dimensions.proximal_length_mm
-    # palm run from the anchor, wraps rc*theta on both joints, the proximal link, the distal tie
-    # bore (e_dist + 6). The anchor sits inboard of J1 by: where the extensor leaves the r1 = 2.4
-    # mandrel's slot (sqrt(cut_r^2 - r1^2)), 0.5 mm run, the 3 mm bend, then the extensor channel
-    # (0.45), the 1.2 mm wall, the M3 tap bore's radius (1.25) and the 0.3 mm margin.
+    # The palm's channel from the anchor to 0.5 mm inside the cam's slot (y = rc), the straight
+    # span past J1 to the proximal link's channel (from e_prox1 to 0.3 mm inside J2's slot, y =
+    # rc), the straight span past J2 to the distal tie bore (e_dist + 6 long, at y = h2 - boss_r
+    # where rc would put its boss proud of the inner face). The anchor sits inboard of J1 by:
+    # where the extensor leaves the r1 = 2.4 mandrel's slot (sqrt(cut_r^2 - r1^2)), 0.5 mm run,
+    # the 3 mm bend, then the extensor channel (0.45), the 1.2 mm wall, the M3 tap bore's radius
+    # (1.25) and the 0.3 mm margin. At the open pose neither span touches its cam (both lift off
+    # the cams once the joints flex: see tests/test_constraint_path.py), so each is a chord.
     anchor = math.sqrt(geo.cut_r ** 2 - 2.4 ** 2) + 0.5 + 3.0 + 0.45 + 1.2 + 1.25 + 0.3
-    hand = anchor + rc * (th1 + th2) + L1 + (geo.e_dist + 6.0)
+    exit_palm = math.sqrt(geo.cut_r ** 2 - rc ** 2) - 0.5  # inboard of J1
+    x0, x1 = geo.e_prox1, L1 - geo.cut_r + 0.3
+    y_tie = min(rc, design.dimensions.distal_thickness_mm / 2 - geo.boss_r)
+
+    def chord(a, b, t):
+        return math.hypot(b[0] * math.cos(t) - b[1] * math.sin(t) - a[0], b[0] * math.sin(t) + b[1] * math.cos(t) - a[1])
+
+    hand = ((anchor - exit_palm) + chord((-exit_palm, rc), (x0, rc), th1) + (x1 - x0)
+            + chord((x1 - L1, rc), (geo.e_dist, y_tie), th2) + (geo.e_dist + 6.0))
     assert paths["constraint"] == pytest.approx(hand, abs=1e-9)
     # flexor: 60 mm spool lead + palm channel from the bottom (y = -4.5 - 44) to t0 (y = 6) + the
     # kinetic path; straight segments alone bound the kinetic path from below

@@ -72,7 +72,12 @@ def test_verdict_margins_match_design_json(first_run):
         status = re.search(r"\*\*([A-Z][^*]*)\*\*", rows[check]).group(1)
         expected = ("FAIL" if not ok else "PASS, with a caution" if key == "no_snap" and jumps else "PASS")
         assert status == expected, (check, status)
-    works = all(b["behaviour"][k]["passed"] and simulated[k] for k in names.values())
+    built = json.loads((out / "build.json").read_text())["constraint"]
+    constraint_ok = built["max_parallel_error_deg"] is not None and \
+        built["max_parallel_error_deg"] <= checks["parallel_tol_deg"]
+    row = next(r for r in md.splitlines() if r.startswith("| Constraint tendon as built"))
+    assert re.search(r"\*\*([A-Z][^*]*)\*\*", row).group(1) == ("PASS" if constraint_ok else "FAIL")
+    works = all(b["behaviour"][k]["passed"] and simulated[k] for k in names.values()) and constraint_ok
     assert md.count("Verdict: the design works.") == int(works)
     assert md.count("does NOT work") == int(not works)
     (onset,) = _one(r"closing starts at ([\d.]+) N", md)

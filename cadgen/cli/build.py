@@ -44,6 +44,16 @@ def command(template: str, out_dir: str, no_render: bool, allow_unbuildable: boo
     click.echo(f"as-built flexor arms vs the model (both pose sets): worst {t['max_error_mm']['J1']:.3f} mm at J1,"
                f" {t['max_error_mm']['J2']:.3f} mm at J2 (limit {t['limit_mm']:g}); S {t['S']['model']:.4g} model,"
                f" {t['S']['as_built']:.4g} as built")
+    c = summary["constraint"]
+    if c["held_sum_deg"] is None:
+        click.echo("warning: the constraint tendon as routed is never taut again after the open pose", err=True)
+    else:
+        lo, hi = c["held_sum_deg"]
+        click.echo(f"{'warning: ' if not c['wraps_everywhere'] else ''}constraint tendon as routed: holds theta1 +"
+                   f" theta2 between {lo:.1f} and {hi:.1f} deg over the fingertip range (the model: >= 90 deg"
+                   f" exactly), arms {c['arm_range_mm']['J1'][0]:.2f}-{c['arm_range_mm']['J1'][1]:.2f} mm at J1,"
+                   f" {c['arm_range_mm']['J2'][0]:.2f}-{c['arm_range_mm']['J2'][1]:.2f} mm at J2 (rc"
+                   f" {c['rc_mm']:g} mm)", err=not c["wraps_everywhere"])
     sliced = summary.get("slicing")
     if sliced is not None and not sliced["available"]:
         click.echo(f"slice: {sliced['reason']}")

@@ -27,11 +27,12 @@ from ..kinetics.travel import joint_travel_rad, open_pose
 from ..kinetics.torques import joint_torques
 from ..optimize.problems import default_bounds
 from . import features as f
+from .constraint_path import span
 from .envelope import joint_spring_envelope
 from .layout import PALM_BASE_DEPTH_MM, SCREW_ZONE_MM, extensor_pocket, joint_layout
 from .parts import (CSG_OVERLAP_MM, EXTENSOR_BEND_MM, MOUNT_HOLE_DEPTH_MM, PAD_RECESS_MM, Hardware, Spring,
-                    distal_link, distal_ties, geometry, joint_legs, pad_intervals, palm, palm_aux_layout,
-                    palm_flexor_limits, palm_flexor_run, proximal_link)
+                    constraint_channel_ends, distal_link, distal_ties, geometry, joint_legs, pad_intervals, palm,
+                    palm_aux_layout, palm_flexor_limits, palm_flexor_run, proximal_link)
 
 #: Tendon left at each tied end for the knot (mm); every tendon has two ends.
 TIE_OFF_MM = 30.0
@@ -134,8 +135,9 @@ def tendon_paths(design: Design, hw: Hardware, extensor_spring) -> dict[str, flo
     outer common tangent sqrt(L1^2 - (r1 - r2)^2) between them (s = (r1 - r2) / L1), the palm's
     run to the bend, the 90 deg bend and the drop to the spring pocket, plus the pocket length the
     spring leaves at the open pose (screw fully out).
-    constraint: palm run from the anchor screw, wraps rc theta1 and rc theta2 on the inner side,
-    L1 between them, and the distal tie bore.
+    constraint: the palm's channel from the anchor screw, the free span past J1's cam, the
+    proximal link's channel, the free span past J2's cam (each as the routed line runs at the
+    open pose, :mod:`cadgen.geometry.constraint_path`) and the distal tie bore.
     """
     d, m = design.dimensions, design.mandrels
     geo = geometry(design, hw)
@@ -160,7 +162,10 @@ def tendon_paths(design: Design, hw: Hardware, extensor_spring) -> dict[str, flo
     in_pocket = max((pocket_top - pocket_bottom) - (e_row.free_length_mm + stretch), 0.0)
     extensor = (tie + r2 * (th2 - s) + math.sqrt(L1 ** 2 - (r1 - r2) ** 2) + r1 * (th1 + s)
                 + palm_run + in_pocket)
-    constraint = (j1 - aux.x_anchor) + rc * max(th1, 0.0) + L1 + rc * max(th2, 0.0) + tie
+    ends = constraint_channel_ends(design, geo)
+    constraint = ((aux.x_constraint - aux.x_anchor) + span(ends["palm"], ends["proximal_j1"], th1, rc)[0]
+                  + (ends["proximal_j2"][0] + L1 - ends["proximal_j1"][0])
+                  + span(ends["proximal_j2"], ends["distal"], th2, rc)[0] + tie)
     return {"flexor": flexor, "extensor": extensor, "constraint": constraint}
 
 

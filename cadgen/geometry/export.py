@@ -27,10 +27,12 @@ from .assembly import Assembly, closed_pose, placed
 from .assembly_check import (check_fingers, check_insertions, check_legs, check_nut_and_heads, check_shoulders,
                              check_tendons, insertions, measured_fits)
 from .channels import check_channel_walls, check_exit_posts, check_palm_flexor_layout
+from .constraint_path import constraint_coupling
 from .exploded import render_exploded_finger, render_joint
 from .filecheck import check_written, clean
 from .gltf import GltfMesh, glb_bytes
 from .orient import choose, oriented, placement
+from .parts import constraint_channel_ends, geometry
 from .render import COLOURS, METAL, render_assembly, render_part
 from .slicer import slice_build
 from .validate import check_interference, check_joint_walls, check_solid
@@ -53,7 +55,8 @@ def gate(design: Design, assembly: Assembly) -> dict:
     worst = check_interference(design, assembly.hardware, solids)
     tendon = as_built(design, assembly)
     check_arms(design, tendon)
-    return {"parts": {n: {"volume_mm3": round(s.volume(), 3), "triangles": len(meshes[n].faces)}
+    constraint = constraint_coupling(design, constraint_channel_ends(design, geometry(design, assembly.hardware)))
+    return {"constraint": constraint, "parts": {n: {"volume_mm3": round(s.volume(), 3), "triangles": len(meshes[n].faces)}
                       for n, s in solids.items()},
             "max_neighbour_overlap_mm3": round(worst, 6), "tendon": tendon,
             "assembly_check": assembly_check(design, assembly, solids, meshes)}

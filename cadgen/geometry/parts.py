@@ -625,6 +625,20 @@ def palm_aux_layout(design: Design, geo: Geometry) -> PalmAuxLayout:
         + M3_NUT_T_MM / 2 + 0.5)
 
 
+def constraint_channel_ends(design: Design, geo: Geometry) -> dict[str, tuple[float, float]]:
+    """Where the constraint tendon's channels end on either side of each joint (aux plane, mm), in
+    joint frames: ``palm`` and ``proximal_j1`` with J1 at the origin (palm and proximal frames),
+    ``proximal_j2`` and ``distal`` with J2 at the origin (proximal and distal frames). Between
+    these ends the line runs free past the joints' cams (:mod:`cadgen.geometry.constraint_path`)."""
+    d, rc = design.dimensions, design.mandrels.constraint_r_mm
+    x_palm = palm_aux_layout(design, geo).x_constraint - d.palm_length_mm / 2
+    _ext, (q0, q1) = _aux_lines_proximal(design, geo)
+    tie = distal_ties(design, geo)[1][0]
+    return {"palm": (float(x_palm), float(rc)), "proximal_j1": (float(q0[0]), float(q0[1])),
+            "proximal_j2": (float(q1[0] - d.proximal_length_mm), float(q1[1])),
+            "distal": (float(tie[0]), float(tie[1]))}
+
+
 def palm_flexor_limits(design: Design, geo: Geometry) -> tuple[float, float]:
     """(lowest, highest) x (palm frame, mm) the palm's flexor channel may take anywhere along its
     run from the bottom face to t0, for the right finger.

@@ -39,6 +39,37 @@ def tendon_blocks(build, block) -> list:
         rows = [["S (Alg. 1)", t["S"]["model"], t["S"]["as_built"]]]
         rows += [[f"behaviour margin: {k}", v["model"], v["as_built"]] for k, v in t["behaviour_margins"].items()]
         out.append(block("table", (["", "model arms", "as-built arms"], rows)))
+    out += constraint_blocks(getattr(build, "constraint", None), block)
+    return out
+
+
+#: Poses of the constraint's taut set shown in the report (every n-th sample).
+CONSTRAINT_ROW_STEP = 3
+
+
+def constraint_blocks(c: dict | None, block) -> list:
+    """Blocks of the constraint tendon as routed (:mod:`cadgen.geometry.constraint_path`)."""
+    if not c:
+        return []
+    out = [block("h2", "The constraint tendon as built")]
+    if c["max_parallel_error_deg"] is None:
+        out.append(block("p", "The routed constraint line is never taut again after the open pose."))
+        return out
+    lo, hi = c["held_sum_deg"]
+    a1, a2 = c["arm_range_mm"]["J1"], c["arm_range_mm"]["J2"]
+    out.append(block("p", f"The model's passive tendon is the limit θ1 + θ2 ≥ 90°, which a line holds only if it"
+                          f" wraps mandrels of equal radius (rc = {c['rc_mm']:g} mm) at both joints at every pose."
+                          f" Between the channel ends of the parts the line runs free past the joints' cams: its arm"
+                          f" is {a1[0]:.2f}–{a1[1]:.2f} mm at J1 and {a2[0]:.2f}–{a2[1]:.2f} mm at J2, so, cut taut"
+                          f" at the open pose, it holds θ1 + θ2 between {lo:.1f}° and {hi:.1f}° over the fingertip"
+                          f" range (worst {c['max_parallel_error_deg']:.1f}° from parallel). Where the sum is below"
+                          " 90° the distal links may hyperextend; where above, they are pulled in."))
+    rows = [[round(p["theta1_deg"], 1), None if p["taut_theta2_deg"] is None else round(p["taut_theta2_deg"], 2),
+             None if p["sum_deg"] is None else round(p["sum_deg"], 2), round(p["arm1_mm"], 3),
+             round(p["arm2_mm"], 3), "yes" if p["wraps_j1"] and p["wraps_j2"] else "no"]
+            for p in c["poses"][::CONSTRAINT_ROW_STEP]]
+    out.append(block("table", (["θ1 (deg)", "θ2 where taut (deg)", "θ1 + θ2 (deg)", "arm at J1 (mm)",
+                                "arm at J2 at θ2 = 90° − θ1 (mm)", "wraps both cams"], rows)))
     return out
 
 

@@ -181,12 +181,37 @@ def _verify_summary(data: dict) -> str:
     return "; ".join(parts) or "see verify.json"
 
 
+#: The row of the built constraint tendon's coupling (build stage).
+CONSTRAINT_CHECK = "Constraint tendon as built"
+
+
+def constraint_verdict(build, tol_deg: float) -> Verdict:
+    """Whether the constraint tendon, as routed in the parts, holds theta1 + theta2 = 90 deg over the
+    fingertip range within ``tol_deg`` (:mod:`cadgen.geometry.constraint_path`)."""
+    c = getattr(build, "constraint", None) if build is not None else None
+    if not c:
+        return Verdict(CONSTRAINT_CHECK, "not run", "—", "not part of this run (the build stage computes it)")
+    model = "the model takes the passive tendon as θ1 + θ2 ≥ 90° (equal mandrels wrapped at both joints)"
+    err = c["max_parallel_error_deg"]
+    if err is None:
+        return Verdict(CONSTRAINT_CHECK, "fail", model, "the routed line is never taut again after the open pose")
+    lo, hi = c["held_sum_deg"]
+    a1, a2 = c["arm_range_mm"]["J1"], c["arm_range_mm"]["J2"]
+    wraps = "wraps both cams everywhere" if c["wraps_everywhere"] else "leaves its cams at some poses"
+    text = (f"as routed in the parts the line {wraps}: its arm is {a1[0]:.2f}–{a1[1]:.2f} mm at J1 and "
+            f"{a2[0]:.2f}–{a2[1]:.2f} mm at J2 (rc = {c['rc_mm']:g} mm), so, cut taut at the open pose, it holds "
+            f"θ1 + θ2 between {lo:.1f}° and {hi:.1f}° over the fingertip range: the distal links leave parallel "
+            f"by up to {err:.1f}° where the constraint carries the grasp (limit {tol_deg:g}°)")
+    return Verdict(CONSTRAINT_CHECK, _status(err <= tol_deg), model, text)
+
+
 def verdicts(design: Design, results: dict) -> list[Verdict]:
-    """The five behaviour checks, then the dynamic check."""
+    """The five behaviour checks, the built constraint tendon, then the dynamic check."""
     b = results["snap"].behaviour_after
     sim = results["simulate"]
     return [_opens(design, b, sim), _closes(design, b, sim), _releases(b, sim), _envelops(design, b, sim),
-            _no_snap(b, sim), verify_verdict(results.get("verify"))]
+            _no_snap(b, sim), constraint_verdict(results.get("build"), sim.checks["parallel_tol_deg"]),
+            verify_verdict(results.get("verify"))]
 
 
 def headline(rows: list[Verdict]) -> tuple[bool, str]:

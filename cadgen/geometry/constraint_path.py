@@ -1,0 +1,110 @@
+"""The passive constraint tendon as routed in the built parts: which joint-angle coupling it holds.
+
+The model (paper Sec. II, MODEL.md) takes the constraint tendon as the one-sided limit
+theta1 + theta2 >= 90 deg, which a tendon realises only if it wraps mandrels of equal radius rc at
+both joints over the whole range (its length is then c - rc (theta1 + theta2)). The parts route
+it in the auxiliary plane from the palm's channel exit, along the proximal link's channel on the
+inner side (y = +rc), to the distal link's tie bore. Between those channel ends the line is a
+free span past each joint's cam (radius rc on the inner side): it wraps the cam only while the
+straight span would pass closer than rc to the joint; otherwise it runs straight at a larger
+distance, so its moment arm is not rc and the limit it holds is not theta1 + theta2 = 90 deg.
+
+This module computes, from the channel ends the geometry uses, the line's length L(theta1,
+theta2) = span at J1 + span at J2 (the channel runs between them are constant), its arms at
+both joints, and the *taut set*: for the line cut taut at the open pose, the theta2 at which it
+is taut again for each theta1 of the fingertip range. theta1 + theta2 on that set is the sum the
+constraint actually holds (90 deg everywhere for an exact constraint); its difference from 90 deg
+is the angle by which the distal link leaves parallel when the constraint carries the fingertip
+grasp. Units: mm, rad (degrees in the JSON).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..design import Design
+from ..kinetics.tendon import string_past_disc
+from ..kinetics.travel import open_pose
+
+#: Fingertip theta1 samples per degree of the fingertip range (at least 2 samples).
+SAMPLES_PER_DEG = 0.25
+#: Bisection steps of the taut set's theta2 within a 1 deg bracket.
+BISECT_STEPS = 40
+#: theta2 scanned for the taut set (rad): from full hyperextension to well past any closed pose,
+#: short of where the distal end swings behind the joint and the span would wrap the other way.
+SCAN_THETA2_RAD = np.radians(np.arange(-90.0, 135.0 + 1e-9, 1.0))
+
+
+def _rot(p, theta: float) -> tuple[float, float]:
+    c, s = math.cos(theta), math.sin(theta)
+    return p[0] * c - p[1] * s, p[0] * s + p[1] * c
+
+
+def span(a, b_local, theta: float, r_mm: float):
+    """The free span from ``a`` (fixed body, joint at the origin) to ``b_local`` (moving body's
+    frame, turned by ``theta``) past the joint's cam of radius ``r_mm`` on the line's right:
+    (length mm, arm mm, wrapped)."""
+    bx, by = _rot(b_local, theta)
+    seg = string_past_disc(a[0], a[1], bx, by, 0.0, 0.0, r_mm)
+    return float(seg.length), float(seg.arm), bool(seg.wrapped)
+
+
+def taut_set(ends: dict, rc_mm: float, theta1: np.ndarray, open_theta: tuple[float, float]) -> dict:
+    """The constraint line's coupling (see the module docstring). ``ends``: the channel ends in
+    joint frames, ``palm`` (J1 at the origin, palm frame), ``proximal_j1`` (J1 at the origin,
+    proximal frame), ``proximal_j2`` (J2 at the origin, proximal frame), ``distal`` (J2 at the
+    origin, distal frame)."""
+    def length(t1: float, t2: float) -> float:
+        return (span(ends["palm"], ends["proximal_j1"], t1, rc_mm)[0]
+                + span(ends["proximal_j2"], ends["distal"], t2, rc_mm)[0])
+
+    cut = length(*open_theta)
+    rows = []
+    for t1 in theta1:
+        # The first crossing from slack-free (longer than the cut) to slack along the scan.
+        f = [length(t1, float(t2)) - cut for t2 in SCAN_THETA2_RAD]
+        t2 = None
+        k = next((i for i in range(len(f) - 1) if f[i] > 0.0 >= f[i + 1]), None)
+        if k is not None:
+            lo, hi, f_lo = float(SCAN_THETA2_RAD[k]), float(SCAN_THETA2_RAD[k + 1]), f[k]
+            for _ in range(BISECT_STEPS):
+                mid = (lo + hi) / 2
+                f_mid = length(t1, mid) - cut
+                if (f_mid > 0.0) == (f_lo > 0.0):
+                    lo, f_lo = mid, f_mid
+                else:
+                    hi = mid
+            t2 = (lo + hi) / 2
+        ideal = math.pi / 2 - t1
+        _l1, arm1, wrap1 = span(ends["palm"], ends["proximal_j1"], t1, rc_mm)
+        _l2, arm2, wrap2 = span(ends["proximal_j2"], ends["distal"], ideal, rc_mm)
+        rows.append({"theta1_deg": round(math.degrees(t1), 6),
+                     "taut_theta2_deg": None if t2 is None else round(math.degrees(t2), 6),
+                     "sum_deg": None if t2 is None else round(math.degrees(t1 + t2), 6),
+                     "arm1_mm": round(arm1, 6), "arm2_mm": round(arm2, 6),
+                     "wraps_j1": wrap1, "wraps_j2": wrap2})
+    sums = [r["sum_deg"] for r in rows if r["sum_deg"] is not None]
+    arms1 = [r["arm1_mm"] for r in rows]
+    arms2 = [r["arm2_mm"] for r in rows]
+    worst = max((abs(s - 90.0) for s in sums), default=None)
+    return {
+        "model": "theta1 + theta2 >= 90 deg (equal mandrels of radius rc wrapped at both joints)",
+        "rc_mm": rc_mm, "cut_length_span_mm": round(cut, 6),
+        "poses": rows,
+        "held_sum_deg": None if not sums else [round(min(sums), 3), round(max(sums), 3)],
+        "max_parallel_error_deg": None if worst is None else round(worst, 3),
+        "arm_range_mm": {"J1": [round(min(arms1), 3), round(max(arms1), 3)],
+                         "J2": [round(min(arms2), 3), round(max(arms2), 3)]},
+        "wraps_everywhere": all(r["wraps_j1"] and r["wraps_j2"] for r in rows),
+        "unresolved_poses": sum(1 for r in rows if r["sum_deg"] is None),
+    }
+
+
+def constraint_coupling(design: Design, ends: dict) -> dict:
+    """:func:`taut_set` over the design's fingertip theta1 range, cut taut at its open pose."""
+    a, b = design.model.fingertip_theta1_deg
+    n = max(2, int(round((b - a) * SAMPLES_PER_DEG)) + 1)
+    theta1 = np.radians(np.linspace(a, b, n))
+    return taut_set(ends, design.mandrels.constraint_r_mm, theta1, open_pose(design.model))
