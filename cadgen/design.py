@@ -120,6 +120,20 @@ class Mandrels:
     r1_mm: float = spec(check=_positive, doc="proximal joint mandrel radius")
     r2_mm: float = spec(check=_positive, doc="distal joint mandrel radius")
     constraint_r_mm: float = spec(3.0, check=_positive, doc="equal radii of the passive tendon's mandrels")
+    fitted_r1_mm: float = spec(0.0, check=_non_negative,
+                               doc="groove radius of the J1 mandrel fitted (a tuning-kit part); 0 = r1_mm")
+    fitted_r2_mm: float = spec(0.0, check=_non_negative,
+                               doc="groove radius of the J2 mandrel fitted (a tuning-kit part); 0 = r2_mm")
+
+    @property
+    def fitted_r1(self) -> float:
+        """The J1 mandrel's groove radius as fitted (mm): the printed parts are built for r1_mm."""
+        return self.fitted_r1_mm if self.fitted_r1_mm > 0 else self.r1_mm
+
+    @property
+    def fitted_r2(self) -> float:
+        """The J2 mandrel's groove radius as fitted (mm)."""
+        return self.fitted_r2_mm if self.fitted_r2_mm > 0 else self.r2_mm
 
 
 @dataclass(frozen=True)
@@ -288,11 +302,23 @@ class Design:
             self,
             routing=Routing((x[0], x[1]), (x[2], x[3]), (x[4], x[5]), (x[6], x[7])),
             springs=Springs(x[8], x[9], x[10], x[11], x[12], x[13]),
-            mandrels=dataclasses.replace(self.mandrels, r1_mm=x[14], r2_mm=x[15]),
+            mandrels=dataclasses.replace(
+                self.mandrels, r1_mm=x[14], r2_mm=x[15],
+                # a mandrel fitted for other radii than the new ones is not this design's
+                fitted_r1_mm=self.mandrels.fitted_r1_mm if x[14] == self.mandrels.r1_mm else 0.0,
+                fitted_r2_mm=self.mandrels.fitted_r2_mm if x[15] == self.mandrels.r2_mm else 0.0),
         )
         if validate:
             check_design(new)
         return new
+
+    def as_fitted(self) -> "Design":
+        """The design the fitted mandrels make: r1 and r2 replaced by the fitted grooves' radii
+        (what the finger does; the printed bodies stay those of r1_mm / r2_mm)."""
+        m = self.mandrels
+        if m.fitted_r1 == m.r1_mm and m.fitted_r2 == m.r2_mm:
+            return self
+        return dataclasses.replace(self, mandrels=dataclasses.replace(m, r1_mm=m.fitted_r1, r2_mm=m.fitted_r2))
 
     def with_dimension_vector(self, x, *, validate: bool = True) -> "Design":
         """A copy with the six link dimensions replaced (``x`` in :data:`DIMENSION_PARAMS` order)."""
@@ -602,6 +628,9 @@ def manufacturing_rounded(design: Design) -> Design:
             fields[f.name] = (tuple(_round_value(f.name, c) for c in v) if isinstance(v, tuple)
                               else _round_value(f.name, v))
         changes[section] = dataclasses.replace(value, **fields)
+    # What is made says which mandrels are fitted: the optimized ones unless others were.
+    m = changes["mandrels"]
+    changes["mandrels"] = dataclasses.replace(m, fitted_r1_mm=m.fitted_r1, fitted_r2_mm=m.fitted_r2)
     return design.replace(**changes)
 
 

@@ -20,7 +20,7 @@ from ..kinetics.behaviour import behaviour_margins
 from ..kinetics.cost import CostConfig, cost_terms, design_lengths
 from ..kinetics.finger import FINGERTIP, pose_set
 from ..kinetics.torques import ArmCorrection, joint_torques
-from .assembly import Assembly
+from .assembly import Assembly, bodies_with_mandrels
 from .parts import geometry
 from .tendon_path import line_ends, sections_from_solids, solve
 
@@ -39,7 +39,8 @@ def as_built(design: Design, assembly: Assembly) -> dict:
     """As-built arms at every pose of both pose sets, compared with the model, and S and the
     behaviour margins with the built arms beside the model's (JSON-ready)."""
     geo = geometry(design, assembly.hardware)
-    solids = {p.name: p.solid for p in assembly.printed}
+    # The line wraps the fitted mandrels: they are part of their bodies' flexor-plane sections.
+    solids = bodies_with_mandrels(design, assembly, both_fingers=False)
     sections = sections_from_solids(solids, z_mm=geo.lay.z_flexor,
                                     tendon_d_mm=design.fabrication.tendon_diameter_mm,
                                     ends=line_ends(design, geo))

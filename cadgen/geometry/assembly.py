@@ -29,8 +29,9 @@ from ..optimize.problems import default_bounds
 from . import features as f
 from .envelope import joint_spring_envelope
 from .layout import PALM_BASE_DEPTH_MM, SCREW_ZONE_MM, extensor_pocket, joint_layout
+from .mandrel import JOINTS as MANDREL_JOINTS, place as place_mandrel
 from .parts import (CSG_OVERLAP_MM, EXTENSOR_BEND_MM, MOUNT_HOLE_DEPTH_MM, PAD_RECESS_MM, Hardware, Spring,
-                    distal_link, distal_ties, geometry, joint_legs, pad_intervals, palm, palm_aux_layout,
+                    distal_link, distal_ties, geometry, joint_legs, mandrel_part, pad_intervals, palm, palm_aux_layout,
                     palm_flexor_limits, palm_flexor_run, proximal_link)
 
 #: Tendon left at each tied end for the knot (mm); every tendon has two ends.
@@ -205,6 +206,7 @@ def build_assembly(design: Design, chosen: ChosenParts) -> Assembly:
                     " spring pockets with tensioning screws, constraint anchors, M3 mounting holes"),
         PrintedPart("proximal_link", 2, proximal_link(design, hw), "one per finger (identical prints)"),
         PrintedPart("distal_link", 2, distal_link(design, hw), "one per finger (identical prints)"),
+        *fitted_mandrels(design, hw),
     )
     vit: list[Vitamin] = []
     for _finger in ("right", "left"):
@@ -264,6 +266,42 @@ def build_assembly(design: Design, chosen: ChosenParts) -> Assembly:
     return Assembly(printed=printed, vitamins=tuple(vit), hardware=hw, chosen=chosen)
 
 
+def fitted_mandrels(design: Design, hw: Hardware) -> tuple[PrintedPart, ...]:
+    """The fitted mandrels (one per joint and finger), each in its joint frame, at the radii the
+    design says are fitted (``mandrels.fitted_r1_mm`` / ``fitted_r2_mm``, else r1 / r2)."""
+    out = []
+    for joint, r in (("proximal", design.mandrels.fitted_r1), ("distal", design.mandrels.fitted_r2)):
+        name, body, _ = MANDREL_JOINTS[joint]
+        label = "J1" if joint == "proximal" else "J2"
+        out.append(PrintedPart(name, 2, mandrel_part(design, hw, joint, r),
+                               f"{label} mandrel r = {r:.3f} mm (constraint {design.mandrels.constraint_r_mm:.3f} mm),"
+                               f" one per finger: slid into the {body.replace('_', ' ')}'s pocket from its outer face"))
+    return tuple(out)
+
+
+def mandrel_frames(design: Design) -> dict[str, tuple[str, float]]:
+    """Mandrel part name -> (the body carrying it, x of its joint in that body's frame)."""
+    d = design.dimensions
+    return {MANDREL_JOINTS["proximal"][0]: ("palm", d.palm_length_mm / 2),
+            MANDREL_JOINTS["distal"][0]: ("proximal_link", d.proximal_length_mm)}
+
+
+def bodies_with_mandrels(design: Design, assembly: Assembly, both_fingers: bool = True) -> dict[str, Manifold]:
+    """The palm and the links with their fitted mandrels in place (each body's frame): what the
+    tendons wrap and what carries mass. The palm gets both fingers' J1 mandrels unless
+    ``both_fingers`` is False (the right finger's only, for the right finger's flexor plane)."""
+    parts = {p.name: p.solid for p in assembly.printed}
+    out = {name: parts[name] for name in ("palm", "proximal_link", "distal_link")}
+    for name, (body, jx) in mandrel_frames(design).items():
+        if name not in parts:
+            continue
+        m = place_mandrel(parts[name], jx)
+        if body == "palm" and both_fingers:
+            m = m + m.rotate((0.0, 180.0, 0.0))
+        out[body] = out[body] + m
+    return out
+
+
 # --------------------------------------------------------------------------------------------
 # Placing the parts at a pose (palm frame)
 
@@ -302,6 +340,10 @@ def placed(design: Design, assembly: Assembly, theta1: float, theta2: float,
             right.append((name, _place(s, j1x, 0.0, theta1)))
         for name, s in joint_hardware(design, assembly.hardware, "distal").items():
             right.append((name, _place(s, j2x, j2y, theta1 + theta2)))
+    for name, (body, jx) in mandrel_frames(design).items():
+        if name in parts:
+            m = place_mandrel(parts[name], jx)
+            right.append((name, m if body == "palm" else _place(m, j1x, 0.0, theta1)))
     out = [("palm", parts["palm"])]
     out += [(f"right_{n}", s) for n, s in right]
     out += [(f"left_{n}", s.rotate((0.0, 180.0, 0.0))) for n, s in right]

@@ -34,14 +34,14 @@ from ..errors import StageError
 from ..kinetics.finger import pose_set
 from ..kinetics.travel import THETA1_MAX_DEG, THETA2_MAX_DEG, THETA2_MIN_DEG, open_pose
 from . import features as f
-from .assembly import joint_hardware
+from .assembly import bodies_with_mandrels, joint_hardware, mandrel_frames
 from .channels import bores
 from .fits import flat_radius
 from .joint import Leg, joint_layout
 from .layout import PALM_BASE_DEPTH_MM
 from .parts import (M3_HEAD_D_MM, M3_HEAD_H_MM, M3_NUT_AF_MM, M3_NUT_T_MM, M3_TAP_MM, MOUNT_HOLE_DEPTH_MM,
-                    PAD_RECESS_MM, Hardware, _distal_flexor, _proximal_flexor, geometry, joint_legs, pad_intervals,
-                    palm_aux_layout)
+                    PAD_RECESS_MM, Hardware, _distal_flexor, _proximal_flexor, geometry, joint_legs,
+                    mandrel_sweep_solid, pad_intervals, palm_aux_layout)
 from .validate import contains, ring_points
 
 #: Largest volume a swept insertion path may share with the printed parts (mm^3): tessellation
@@ -133,6 +133,15 @@ def insertions(design: Design, hw: Hardware, solids: dict[str, Manifold], vitami
         out.append(Insertion(dist_name, f"pin of the {joint} joint", "pin", (0.0, 0.0, -1.0), swept,
                              ((dist_name, solids[dist_name]), (prox_name, prox_in_dist))))
     out += _palm_insertions(design, hw, solids)
+    # The printed mandrels: along +z from the outer face into their bodies' pockets.
+    for name, (body, _jx) in mandrel_frames(design).items():
+        if name not in solids:
+            continue
+        joint = "proximal" if body == "palm" else "distal"
+        r = design.mandrels.fitted_r1 if joint == "proximal" else design.mandrels.fitted_r2
+        swept = mandrel_sweep_solid(design, hw, joint, r, up, SWEEP_INSET_MM)
+        out.append(Insertion(body, f"mandrel of the {joint} joint ({name}) into its pocket", "printed",
+                             (0.0, 0.0, 1.0), swept, ((body, solids[body]),)))
     for link, interval in pad_intervals(design, hw).items():
         if interval is None:
             continue
@@ -412,7 +421,7 @@ def check_fingers(design: Design, assembly, poses=None) -> dict:
     hw = assembly.hardware
     d = design.dimensions
     j1, L1 = d.palm_length_mm / 2, d.proximal_length_mm
-    parts = {p.name: p.solid for p in assembly.printed}
+    parts = bodies_with_mandrels(design, assembly)
     prox_set = Manifold.batch_boolean([parts["proximal_link"], *joint_hardware(design, hw, "proximal").values()],
                                       OpType.Add)
     dist_set = Manifold.batch_boolean([parts["distal_link"], *joint_hardware(design, hw, "distal").values()],
@@ -488,4 +497,12 @@ def measured_fits(design: Design, hw: Hardware, solids: dict) -> list[dict]:
         fit("torsion_spring", f"pocket of the {joint} joint (coil OD)", "running", spring.od_mm, solids[body],
             (0.0, 0.0), lay.z_distal + 1.0,
             fab.spring_od_room_mm + fab.running_clearance_mm - spring.od_mm)
+    # The printed mandrels' flanges in their pockets, both measured (across the flats) at the
+    # middle flange: the slip fit.
+    z_mid = (lay.z_aux + lay.z_flexor) / 2
+    for name, (body, jx) in mandrel_frames(design).items():
+        if name in solids:
+            flange = _measured_diameter(solids[name], (0.0, 0.0), z_mid)
+            fit("mandrel", f"{name}'s flange in the {body.replace('_', ' ')}'s pocket", "slip", flange,
+                solids[body], (jx, 0.0), z_mid, fab.slip_clearance_mm)
     return out

@@ -87,9 +87,12 @@ def _box_opening(lo, hi) -> Opening:
 
 
 def _mandrel_slot(geo: Geometry, jx: float) -> Opening:
-    """The auxiliary plane's mandrel slot around a joint: a tendon channel opens into it."""
+    """The auxiliary plane's mandrel slot around a joint, and the pocket of the printed mandrel
+    (whose flanges wall the channel's mouth there): a tendon channel opens into them."""
     s = geo.lay.slot_mm / 2 + 0.02
-    return _zcyl_opening(jx, 0.0, geo.cut_r + 0.05, geo.lay.z_aux - s, geo.lay.z_aux + s)
+    slot = _zcyl_opening(jx, 0.0, geo.cut_r + 0.05, geo.lay.z_aux - s, geo.lay.z_aux + s)
+    pocket = _zcyl_opening(jx, 0.0, geo.lay.knuckle_r_mm + 0.2, -1e9, geo.lay.z_flexor + s)
+    return lambda p: slot(p) | pocket(p)
 
 
 def bores(design: Design, hw: Hardware) -> list[Bore]:

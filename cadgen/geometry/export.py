@@ -23,7 +23,7 @@ from ..design import Design
 from ..errors import StageError
 from ..kinetics.travel import open_pose
 from .asbuilt import as_built, check_arms
-from .assembly import Assembly, closed_pose, placed
+from .assembly import Assembly, bodies_with_mandrels, closed_pose, placed
 from .assembly_check import (check_fingers, check_insertions, check_legs, check_nut_and_heads, check_shoulders,
                              check_tendons, insertions, measured_fits)
 from .channels import check_channel_walls, check_exit_posts, check_palm_flexor_layout
@@ -33,7 +33,7 @@ from .gltf import GltfMesh, glb_bytes
 from .orient import choose, oriented, placement
 from .render import COLOURS, METAL, render_assembly, render_part
 from .slicer import slice_build
-from .validate import check_interference, check_joint_walls, check_solid
+from .validate import check_interference, check_joint_walls, check_mandrels_seated, check_solid
 
 #: Build plate (mm) and the gap kept between parts on it.
 BED_MM = 200.0
@@ -50,12 +50,15 @@ def gate(design: Design, assembly: Assembly) -> dict:
     check_exit_posts(design, assembly.hardware, meshes)
     check_joint_walls(design, assembly.hardware, meshes)
     check_channel_walls(design, assembly.hardware, meshes)
-    worst = check_interference(design, assembly.hardware, solids)
+    bodies = bodies_with_mandrels(design, assembly)
+    fitted = check_mandrels_seated(design, solids)
+    worst = check_interference(design, assembly.hardware, bodies)
     tendon = as_built(design, assembly)
     check_arms(design, tendon)
     return {"parts": {n: {"volume_mm3": round(s.volume(), 3), "triangles": len(meshes[n].faces)}
                       for n, s in solids.items()},
-            "max_neighbour_overlap_mm3": round(worst, 6), "tendon": tendon,
+            "max_neighbour_overlap_mm3": round(worst, 6), "mandrels_in_pockets_overlap_mm3": fitted,
+            "tendon": tendon,
             "assembly_check": assembly_check(design, assembly, solids, meshes)}
 
 

@@ -23,6 +23,7 @@ from .exits import FLANGE_MM, bore_between, bore_from, exit_cuts, exits, line_of
 from .fits import hole_radius
 from .joint import JointLayout, Leg, joint_layout, pocket_top, spring_legs
 from .layout import PALM_BASE_DEPTH_MM, bar_trim, extensor_pocket, joint_ranges
+from .mandrel import mandrel_layout, mandrel_solid, mandrel_sweep, pocket_cut
 
 #: Straight bore kept beyond a routing point before its exit flare (mm).
 ROUTE_LEAD_MM = 1.0
@@ -137,20 +138,39 @@ def geometry(design: Design, hw: Hardware) -> Geometry:
 # Joint features (in the frame of the body, joint at (jx, jy), body's x axis at angle 0)
 
 
-def _mandrel_cuts(design: Design, geo: Geometry, jx: float, r_mm: float, inner_sector) -> Manifold:
-    """Tendon slots of the proximal body of a joint: the flexor plane keeps a disc of radius
-    r - d/2 (the tendon centre line then runs at the moment arm r); the auxiliary plane keeps a
-    cam: r - d/2 on the outer side (extensor) and constraint_r - d/2 over ``inner_sector``
-    (constraint tendon, inner side)."""
-    lay, half_d = geo.lay, design.fabrication.tendon_diameter_mm / 2
-    rc = design.mandrels.constraint_r_mm
-    outer = f.circle(jx, 0.0, geo.cut_r)
-    flexor = outer - f.circle(jx, 0.0, r_mm - half_d)
-    lo, hi = inner_sector
-    cam = f.polar_profile(jx, 0.0, lambda a: (rc if lo <= a <= hi else r_mm) - half_d)
-    aux = outer - cam
+def _mandrel_cuts(design: Design, geo: Geometry, joint: str, jx: float) -> Manifold:
+    """The proximal body's side of a joint's mandrel (:mod:`cadgen.geometry.mandrel`): both tendon
+    planes slotted out to the cut radius (the printed mandrel carries the grooves), and the
+    keyed pocket the mandrel slides into from the outer face."""
+    lay = geo.lay
     s = lay.slot_mm / 2
-    return f.prism(flexor, lay.z_flexor - s, lay.z_flexor + s) + f.prism(aux, lay.z_aux - s, lay.z_aux + s)
+    disc = f.circle(jx, 0.0, geo.cut_r)
+    ml = mandrel_layout(design, geo, joint)
+    return (f.prism(disc, lay.z_flexor - s, lay.z_flexor + s) + f.prism(disc, lay.z_aux - s, lay.z_aux + s)
+            + pocket_cut(ml, jx, 1.0, CSG_OVERLAP_MM))
+
+
+def mandrel_sweep_solid(design: Design, hw: Hardware, joint: str, r_mm: float, reach_mm: float,
+                        inset_mm: float) -> Manifold:
+    """The solid ``joint``'s mandrel of radius ``r_mm`` sweeps going into its pocket, in its
+    body's frame (see :func:`cadgen.geometry.mandrel.mandrel_sweep`)."""
+    geo = geometry(design, hw)
+    (_, t1max), (_, t2max) = joint_ranges(design)
+    jx = design.dimensions.palm_length_mm / 2 if joint == "proximal" else design.dimensions.proximal_length_mm
+    sweep = mandrel_sweep(mandrel_layout(design, geo, joint), r_mm,
+                          _inner_sector(t1max if joint == "proximal" else t2max), reach_mm, inset_mm)
+    return sweep.translate((jx, 0.0, 0.0))
+
+
+def mandrel_part(design: Design, hw: Hardware, joint: str, r_mm: float | None = None) -> Manifold:
+    """The printed mandrel of ``joint`` ("proximal" = J1 in the palm, "distal" = J2 in the
+    proximal link) in its joint frame, with the grooves at ``r_mm`` (default: the design's r1 or
+    r2) and at the constraint radius."""
+    geo = geometry(design, hw)
+    (_, t1max), (_, t2max) = joint_ranges(design)
+    m = design.mandrels
+    r = (m.r1_mm if joint == "proximal" else m.r2_mm) if r_mm is None else r_mm
+    return mandrel_solid(mandrel_layout(design, geo, joint), r, _inner_sector(t1max if joint == "proximal" else t2max))
 
 
 def _inner_sector(theta_max: float) -> tuple[float, float]:
@@ -367,8 +387,7 @@ def proximal_link(design: Design, hw: Hardware) -> Manifold:
     for (q0, q1) in (aux_ext, aux_con):
         cuts.append(f.channel(q0 - (q1 - q0) / np.linalg.norm(q1 - q0) * 0.6, q1 + (q1 - q0) / np.linalg.norm(q1 - q0) * 2.0,
                               geo.channel_r, 1.0, flare_end=False))
-    (_, t1max), (_, t2max) = joint_ranges(design)
-    cuts.append(_mandrel_cuts(design, geo, L1, design.mandrels.r2_mm, _inner_sector(t2max)))
+    cuts.append(_mandrel_cuts(design, geo, "distal", L1))
     cuts.append(_pin_hole(design, geo, L1))
     cuts.append(_leg_slot(design, geo, L1, joint_legs(design, hw, "distal")[0]))
     _, a_d1 = leg_angles(design, hw, "proximal")
@@ -539,8 +558,7 @@ def _palm_right_joint(design: Design, hw: Hardware, geo: Geometry, j1: float, h0
     cuts = [exit_cuts([ex0], [bore_from(ex0, run, design=design)], design=design, z_mm=zf,
                       slot_mm=lay.slot_mm, outline=(solid + bar).slice(zf), joints=[(j1, 0.0, m.r1_mm, _reach(design, "t0"))])]
     # Mandrel slots and the pin's blind hole.
-    (_, t1max), _ = joint_ranges(design)
-    cuts.append(_mandrel_cuts(design, geo, j1, m.r1_mm, _inner_sector(t1max)))
+    cuts.append(_mandrel_cuts(design, geo, "proximal", j1))
     cuts.append(_pin_hole(design, geo, j1))
     cuts.append(_leg_slot(design, geo, j1, joint_legs(design, hw, "proximal")[0]))
     # Extensor: leaves the r1 mandrel at its bottom tangent heading to the palm centre, bends

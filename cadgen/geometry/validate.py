@@ -19,7 +19,7 @@ from manifold3d import Error, Manifold
 from ..design import Design
 from ..errors import StageError
 from ..kinetics.travel import open_pose
-from .assembly import joint_hardware
+from .assembly import joint_hardware, mandrel_frames
 from .layout import joint_ranges
 from .joint import pocket_top
 from .parts import Hardware, geometry, leg_angles
@@ -196,6 +196,8 @@ def check_joint_walls(design: Design, hw: Hardware, meshes: dict[str, trimesh.Tr
 
 #: Largest intersection volume two neighbouring parts may have at any pose (mm^3).
 MAX_OVERLAP_MM3 = 1.0
+#: Largest intersection volume of a seated mandrel and its body (mm^3): tessellation noise only.
+MAX_SEATED_OVERLAP_MM3 = 1e-3
 #: Poses sampled over the joint ranges by the interference check.
 INTERFERENCE_POSES = 24
 
@@ -205,6 +207,21 @@ def interference_poses(design: Design, n: int = INTERFERENCE_POSES) -> list[tupl
     ranges (see :func:`cadgen.geometry.layout.joint_ranges`), both ends included."""
     (a1, b1), (a2, b2) = joint_ranges(design)
     return list(zip(np.linspace(a1, b1, n).tolist(), np.linspace(b2, a2, n).tolist()))
+
+
+def check_mandrels_seated(design: Design, solids: dict[str, Manifold]) -> dict[str, float]:
+    """Each printed mandrel at its seat shares less than MAX_SEATED_OVERLAP_MM3 with the body
+    carrying it (the pocket's fit leaves a gap all round); returns the overlaps (mm^3)."""
+    out = {}
+    for name, (body, jx) in mandrel_frames(design).items():
+        if name not in solids:
+            continue
+        v = (solids[body] ^ solids[name].translate((jx, 0.0, 0.0))).volume()
+        out[name] = round(v, 6)
+        if v >= MAX_SEATED_OVERLAP_MM3:
+            raise StageError("build", f"{body}: the {name} at its seat intersects the body by {v:.3g} mm^3"
+                                      f" (allowed < {MAX_SEATED_OVERLAP_MM3:g} mm^3): the pocket does not fit it")
+    return out
 
 
 def check_interference(design: Design, hw: Hardware, solids: dict[str, Manifold],

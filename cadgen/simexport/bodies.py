@@ -21,7 +21,7 @@ import numpy as np
 import trimesh
 
 from ..design import Design
-from ..geometry.assembly import Assembly, MOTOR_LEAD_MM
+from ..geometry.assembly import MOTOR_LEAD_MM, Assembly, bodies_with_mandrels
 from ..geometry.export import mesh_arrays
 from ..geometry.layout import PALM_BASE_DEPTH_MM, joint_layout
 from ..kinetics.cost import design_lengths
@@ -135,6 +135,8 @@ def _rot(phi: float, p) -> np.ndarray:
 
 def sim_gripper(design: Design, assembly: Assembly) -> SimGripper:
     """The simulator description of ``design`` as built in ``assembly``."""
+    meshes = {name: mesh_arrays(s) for name, s in bodies_with_mandrels(design, assembly).items()}
+    design = design.as_fitted()  # the tendons wrap the mandrels that are fitted
     d, r, s, m = design.dimensions, design.routing, design.springs, design.mandrels
     L0, L1, L2 = d.palm_length_mm, d.proximal_length_mm, d.distal_length_mm
     ps = pose_set(design.model)
@@ -172,7 +174,6 @@ def sim_gripper(design: Design, assembly: Assembly) -> SimGripper:
     flexor_open = float(np.linalg.norm(exit_ - spool) + np.linalg.norm(t0 - exit_) + lengths[0])
     travel = float(lengths[0] - lengths.min())
 
-    meshes = {p.name: mesh_arrays(p.solid) for p in assembly.printed}
     dens = design.fabrication.density_g_per_cm3
     return SimGripper(
         name=design.name,

@@ -511,7 +511,9 @@ def simulate(design: Design, obj=None, center_y_mm: float | None = None,
     """Trace the equilibrium over the force schedule 0 -> f_max -> 0 (``steps`` increments each
     way; f_max defaults to the design's enveloping force). ``obj`` is a
     :class:`cadgen.dimensions.objects.Profile` or a spec like "circle:60"; ``center_y_mm`` the
-    depth of its centre in the palm frame (default: see :func:`default_center_y_mm`)."""
+    depth of its centre in the palm frame (default: see :func:`default_center_y_mm`). The finger
+    is the one the fitted mandrels make (:meth:`cadgen.design.Design.as_fitted`)."""
+    design = design.as_fitted()
     if not isinstance(steps, int) or steps < 2 or steps > 100000:
         raise CadgenError(f"simulate: steps = {steps!r}: must be an integer between 2 and 100000")
     f_max = design.model.f_envel_n if f_max_n is None else float(f_max_n)
