@@ -26,10 +26,11 @@ class JsonRecord:
     @classmethod
     def from_json(cls, data: dict[str, Any]):
         names = [f.name for f in dataclasses.fields(cls)]
-        missing = [n for n in names if n not in data]
+        optional = {f.name for f in dataclasses.fields(cls) if f.default is not dataclasses.MISSING}
+        missing = [n for n in names if n not in data and n not in optional]
         if missing:
             raise KeyError(f"{cls.__name__}: missing keys {', '.join(missing)}")
-        return cls(**{n: data[n] for n in names})
+        return cls(**{n: data[n] for n in names if n in data})
 
     def design_json(self) -> dict[str, Any]:
         """The record as design.json shows it."""
@@ -122,6 +123,7 @@ class BuildResult(JsonRecord):
     orientation: dict  # print orientation per part (cadgen.geometry.orient)
     files_checked: dict  # the printable files as read back (cadgen.geometry.filecheck)
     slicing: dict | None  # the slicer's estimates, when the build sliced (cadgen.geometry.slicer)
+    mandrel_kit: list = ()  # the mandrel tuning kit (cadgen.geometry.mandrel_kit), left-out entries with reasons
 
 
 @dataclass(frozen=True)

@@ -45,7 +45,8 @@ def test_every_template_builds_with_catalog_parts_and_passes_the_gate(template):
     asm = assemble(design)
     summary = gate(design, asm)
     assert summary["max_neighbour_overlap_mm3"] < 1.0
-    assert {p.name: p.quantity for p in asm.printed} == {"palm": 1, "proximal_link": 2, "distal_link": 2}
+    assert {p.name: p.quantity for p in asm.printed} == {"palm": 1, "proximal_link": 2, "distal_link": 2,
+                                                         "mandrel_j1": 2, "mandrel_j2": 2}
 
 
 def test_bearing_model_volume_is_the_annulus_prism(velo):

@@ -30,6 +30,7 @@ from . import features as f
 from .envelope import joint_spring_envelope
 from .layout import PALM_BASE_DEPTH_MM, SCREW_ZONE_MM, extensor_pocket, joint_layout
 from .mandrel import JOINTS as MANDREL_JOINTS, place as place_mandrel
+from .mandrel_kit import tuning_kit
 from .parts import (CSG_OVERLAP_MM, EXTENSOR_BEND_MM, MOUNT_HOLE_DEPTH_MM, PAD_RECESS_MM, Hardware, Spring,
                     distal_link, distal_ties, geometry, joint_legs, mandrel_part, pad_intervals, palm, palm_aux_layout,
                     palm_flexor_limits, palm_flexor_run, proximal_link)
@@ -87,6 +88,7 @@ class Assembly:
     vitamins: tuple[Vitamin, ...]
     hardware: Hardware | None = None
     chosen: ChosenParts | None = None  # the bought parts the build was given
+    kit: tuple = ()  # the mandrel tuning kit (cadgen.geometry.mandrel_kit.KitEntry)
 
 
 # --------------------------------------------------------------------------------------------
@@ -263,7 +265,7 @@ def build_assembly(design: Design, chosen: ChosenParts) -> Assembly:
             vit.append(Vitamin("tendon", chosen.tendon.part_id, 1,
                                f"{name}: path {path:.1f} mm at the open pose + 2 x {TIE_OFF_MM:g} mm tie-off",
                                float(cut)))
-    return Assembly(printed=printed, vitamins=tuple(vit), hardware=hw, chosen=chosen)
+    return Assembly(printed=printed, vitamins=tuple(vit), hardware=hw, chosen=chosen, kit=tuning_kit(design, hw))
 
 
 def fitted_mandrels(design: Design, hw: Hardware) -> tuple[PrintedPart, ...]:

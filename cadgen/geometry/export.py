@@ -227,12 +227,20 @@ def write_build_files(design: Design, assembly: Assembly, folder: Path, summary:
     flat = {p.name: clean(oriented(p.solid, orientation[p.name])) for p in assembly.printed}
     for name, solid in flat.items():
         atomic.write_bytes(tmp / "stl" / f"{name}.stl", stl_bytes([mesh_arrays(solid)]))
+    # The tuning kit's mandrels, each in its part's print orientation (they are the same shape).
+    kit_files = []
+    for entry in assembly.kit:
+        if entry.solid is not None:
+            (tmp / "stl" / "kit").mkdir(exist_ok=True)
+            atomic.write_bytes(tmp / entry.stl, stl_bytes([mesh_arrays(clean(oriented(entry.solid,
+                                                                                       orientation[entry.part])))]))
+            kit_files.append(entry.stl)
     plate = [(n, clean(s)) for n, s in plate_objects(flat, {p.name: p.quantity for p in assembly.printed})]
     atomic.write_bytes(tmp / "plate.3mf", threemf_bytes(plate))
     th_open, th_closed = open_pose(design.model), closed_pose(design)
     at_open = placed(design, assembly, *th_open)
     atomic.write_bytes(tmp / "assembly.stl", stl_bytes([mesh_arrays(clean(s)) for _, s in at_open]))
-    files = ["stl/" + f"{n}.stl" for n in flat] + ["plate.3mf", "assembly.stl"]
+    files = ["stl/" + f"{n}.stl" for n in flat] + kit_files + ["plate.3mf", "assembly.stl"]
     # Read every printable file back: what a user gets must pass, not only the solids.
     checked = check_written(tmp, [f for f in files if f.endswith(".stl")], "plate.3mf",
                             one_body={"assembly.stl": False})
@@ -261,6 +269,7 @@ def write_build_files(design: Design, assembly: Assembly, folder: Path, summary:
     sliced = slice_build(tmp, print_info) if slice_parts else None
     summary = {"design": design.name, **summary, "files": files, "files_checked": checked,
                "orientation": print_info, **({"slicing": sliced} if sliced is not None else {}),
+               "mandrel_kit": [e.to_json() for e in assembly.kit],
                "vitamins": [[v.kind, v.part_id, v.quantity, v.length_mm, v.note] for v in assembly.vitamins]}
     atomic.write_text(tmp / "build.json", json.dumps(summary, indent=1, sort_keys=True) + "\n")
     return summary
