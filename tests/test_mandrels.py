@@ -1,0 +1,143 @@
+"""The printed mandrels and their tuning kit: grooves measured on the written meshes, the kit's
+left-out entries, the fit in the pocket and the assembly check's insertion path."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+
+from cadgen.design import load_design
+from cadgen.geometry.export import write_build
+from cadgen.geometry.mandrel import MANDREL_LIP_MM, flange_lip_mm, mandrel_layout
+from cadgen.geometry.mandrel_kit import entry_problem
+from cadgen.geometry.orient import choose, oriented
+from cadgen.geometry.parts import geometry
+from cadgen.parts import assemble
+
+ROOT = Path(__file__).resolve().parents[1]
+VELO = ROOT / "templates" / "velo-paper.toml"
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    design = load_design(VELO)
+    asm = assemble(design)
+    out = tmp_path_factory.mktemp("mandrels") / "build"
+    summary = write_build(design, asm, out, renders=False)
+    return design, asm, out, summary
+
+
+def _radii_at(mesh: trimesh.Trimesh, z: float) -> np.ndarray:
+    """Distances from the mandrel's axis of every vertex of the mesh's section at height z."""
+    section = mesh.section(plane_origin=(0.0, 0.0, z), plane_normal=(0.0, 0.0, 1.0))
+    pts = np.asarray(section.vertices)[:, :2]
+    return np.hypot(pts[:, 0], pts[:, 1])
+
+
+def _seat_frame(asm, name: str, mesh: trimesh.Trimesh) -> trimesh.Trimesh:
+    """The written (print-oriented) mesh moved back into the mandrel's joint frame: the written
+    file is the solid turned and moved by its orientation (cadgen.geometry.orient), so undo it
+    by matching the solid's own laid-flat vertices."""
+    solid = next(p.solid for p in asm.printed if p.name == name)
+    o = choose(solid)
+    flat = np.asarray(oriented(solid, o).to_mesh().vert_properties)[:, :3]
+    seat = np.asarray(solid.to_mesh().vert_properties)[:, :3]
+    # The orientation is a rotation plus a translation: solve it from the vertex pairs.
+    a = np.hstack([flat, np.ones((len(flat), 1))])
+    m, *_ = np.linalg.lstsq(a, seat, rcond=None)
+    back = np.hstack([np.asarray(mesh.vertices), np.ones((len(mesh.vertices), 1))]) @ m
+    return trimesh.Trimesh(vertices=back, faces=mesh.faces, process=False)
+
+
+def test_groove_radii_measured_on_the_written_meshes(built):
+    design, asm, out, summary = built
+    geo = geometry(design, asm.hardware)
+    half_d = design.fabrication.tendon_diameter_mm / 2
+    rc = design.mandrels.constraint_r_mm
+    written = [(e["part"], e["r_mm"], out / e["stl"]) for e in summary["mandrel_kit"] if e["stl"]]
+    written += [("mandrel_j1", design.mandrels.fitted_r1, out / "stl" / "mandrel_j1.stl"),
+                ("mandrel_j2", design.mandrels.fitted_r2, out / "stl" / "mandrel_j2.stl")]
+    assert len(written) >= 6
+    for part, r, path in written:
+        mesh = _seat_frame(asm, part, trimesh.load_mesh(path))
+        # Flexor plane: the disc's edge is the groove bottom; the line's centre runs d/2 out.
+        flexor = _radii_at(mesh, geo.lay.z_flexor)
+        assert abs(flexor.max() + half_d - r) <= 0.05, (path.name, flexor.max() + half_d, r)
+        # Auxiliary plane: the cam's outer arc (extensor, at r) and inner sector (constraint, at rc).
+        aux = _radii_at(mesh, geo.lay.z_aux)
+        assert abs(aux.min() + half_d - min(r, rc)) <= 0.05, (path.name, aux.min() + half_d)
+        assert abs(aux.max() + half_d - max(r, rc)) <= 0.05, (path.name, aux.max() + half_d)
+
+
+def test_report_table_radii_are_the_written_files(built):
+    _design, _asm, out, summary = built
+    for e in summary["mandrel_kit"]:
+        if e["stl"]:
+            assert (out / e["stl"]).is_file()
+            assert f"r{e['r_mm']:.2f}" in e["stl"]
+            assert e["effects"]["S"] > 0 and e["effects"]["closing_onset_n"] is not None
+        else:
+            assert e["excluded"] and "\n" not in e["excluded"]
+    assert sum(e["optimized"] for e in summary["mandrel_kit"]) == 2
+
+
+def test_kit_entry_breaking_the_flange_lip_is_left_out_with_its_reason():
+    design = load_design(VELO)
+    asm = assemble(design)
+    geo = geometry(design, asm.hardware)
+    ml = mandrel_layout(design, geo, "distal")
+    # A radius whose line would stand above the knuckle-sized flanges, with the bounds widened so
+    # that only the wall rule can refuse it.
+    r = ml.flange_flat_r_mm - design.fabrication.tendon_diameter_mm / 2 - MANDREL_LIP_MM / 2
+    wide = dataclasses.replace(design, bounds={"r2": (1.0, 10.0)})
+    assert flange_lip_mm(ml, r) < MANDREL_LIP_MM
+    reason = entry_problem(wide, asm.hardware, "distal", r)
+    assert reason is not None and "lip" in reason and reason.startswith("r2 = ")
+    # Outside the search bounds: refused for that.
+    hi = 10.0
+    assert "search bounds" in entry_problem(design, asm.hardware, "distal", hi)
+    # The optimized radius itself is fine.
+    assert entry_problem(design, asm.hardware, "distal", design.mandrels.r2_mm) is None
+
+
+def test_assembly_check_covers_the_mandrels(built):
+    _design, _asm, _out, summary = built
+    ac = summary["assembly_check"]
+    inserted = [p for p in ac["insertions"] if "mandrel" in p["what"]]
+    assert {p["part"] for p in inserted} == {"palm", "proximal_link"}
+    assert all(p["direction"] == [0.0, 0.0, 1.0] for p in inserted)
+    assert ac["max_insertion_overlap_mm3"] < 1e-3
+    fits = [f for f in ac["fits"] if f["part"] == "mandrel"]
+    assert len(fits) == 2
+    for fit in fits:
+        assert fit["clearance_mm"] == pytest.approx(fit["intended_clearance_mm"], abs=0.01)
+    assert all(v < 1e-3 for v in summary["mandrels_in_pockets_overlap_mm3"].values())
+
+
+def test_fitted_mandrel_is_what_simulate_and_the_build_use():
+    design = load_design(VELO)
+    swapped = design.replace(mandrels=dataclasses.replace(design.mandrels, fitted_r1_mm=2.9))
+    fitted = swapped.as_fitted()
+    assert fitted.mandrels.r1_mm == 2.9 and fitted.mandrels.r2_mm == design.mandrels.r2_mm
+    asm = assemble(swapped)
+    j1 = next(p.solid for p in asm.printed if p.name == "mandrel_j1")
+    geo = geometry(swapped, asm.hardware)
+    poly = np.vstack([np.asarray(p) for p in j1.slice(geo.lay.z_flexor).to_polygons()])
+    assert np.hypot(poly[:, 0], poly[:, 1]).max() + 0.25 == pytest.approx(2.9, abs=0.01)
+    # the palm is the one built for r1 (unchanged by the swap)
+    palm0 = next(p.solid for p in assemble(design).printed if p.name == "palm")
+    assert next(p.solid for p in asm.printed if p.name == "palm").volume() == pytest.approx(palm0.volume())
+    # design.toml round trip keeps the fitted radius
+    text = swapped.to_toml()
+    assert "fitted_r1_mm = 2.9" in text
+    # a new kinetic vector with another r1 forgets the fitted mandrel
+    x = swapped.kinetic_vector()
+    x[14] = 2.0
+    assert swapped.with_kinetic_vector(x).mandrels.fitted_r1 == 2.0
+    assert json.loads(json.dumps(fitted.to_dict()))["mandrels"]["fitted_r1_mm"] == 2.9
