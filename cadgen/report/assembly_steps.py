@@ -26,6 +26,14 @@ def _line(lines: list[dict], kind: str, joint: str | None = None, note: str | No
     return f"the {kind}"
 
 
+def _printed(lines: list[dict], part_id: str) -> str:
+    """'BOM #n part_id' of a printed part's line."""
+    for ln in lines:
+        if ln["kind"] == "printed" and ln["part_id"] == part_id:
+            return f"BOM #{ln['item']} {part_id}"
+    return part_id
+
+
 def joint_steps(design, lines: list[dict], legs: list[dict]) -> list[str]:
     """The ordered assembly steps of one finger's joints and the palm's screws (both fingers are
     built the same way; the left finger is the same parts turned over)."""
@@ -51,6 +59,9 @@ def joint_steps(design, lines: list[dict], legs: list[dict]) -> list[str]:
             (f"Push the pin ({pin}) through the bearing, the plug and the spring into the {prox}'s blind hole and"
              f" press it home (press fit) until its end is flush with the knuckle's face; the joint must turn"
              f" freely and spring back."),
+            (f"Slide the mandrel ({_printed(lines, 'mandrel_j1' if joint == 'proximal' else 'mandrel_j2')}) into"
+             f" the {prox}'s pocket from its outer face (along +z), its key into the key slot, until it stops"
+             f" on the pocket's ceiling; its grooves then lie in the tendon slots."),
         ]
     nut, tension = (_line(lines, "nut"), _line(lines, "screw", note="tensioning"))
     anchor, mount = _line(lines, "screw", note="anchor"), _line(lines, "screw", note="mounting")

@@ -12,6 +12,7 @@ from __future__ import annotations
 from .. import atomic
 from . import sections as s
 from .asbuilt import asbuilt_section, printing_section
+from .mandrels import mandrel_section
 from .assembly_steps import joint_assembly_blocks
 from .blocks import Block, images, render_html, render_markdown
 from .plots import plot_torque_ratios
@@ -31,6 +32,7 @@ SECTIONS = (
     ("design", s.design_blocks),
     # as-built moment arms against the model belong here, after the design
     ("asbuilt", asbuilt_section),  # the flexor's arms through the built parts, S and margins with them
+    ("mandrels", mandrel_section),  # the mandrel tuning kit: each alternative's effect by the model
     ("actuator", s.actuator_blocks),  # the actuator's operating point extends this section
     ("parts", s.parts_blocks),  # print orientation and slicer figures extend this section
     ("printing", printing_section),  # print orientation per part, slicer estimates
