@@ -42,7 +42,7 @@ def test_velo_paper_passes_every_assembly_check(velo):
     design, asm, solids, meshes = velo
     paths = ac.insertions(design, asm.hardware, solids)
     kinds = {p.kind for p in paths}
-    assert kinds == {"torsion_spring", "bearing", "pin", "nut", "screw", "pad"}
+    assert kinds == {"torsion_spring", "bearing", "pin", "nut", "screw", "pad", "printed"}  # printed: mandrels
     assert ac.check_insertions(paths) <= ac.SWEEP_TOLERANCE_MM3
     legs = ac.check_legs(design, asm.hardware, meshes)
     assert len(legs) == 4

@@ -166,17 +166,20 @@ def test_lay_flat_puts_the_largest_face_on_the_bed():
 
 def test_build_writes_every_file_and_rebuilds_byte_identical(tmp_path):
     design = load_design(VELO)
-    write_build(design, assemble(design), tmp_path / "a", renders=False)
+    summary = write_build(design, assemble(design), tmp_path / "a", renders=False)
     write_build(design, assemble(design), tmp_path / "b", renders=False)
     files = sorted(p.relative_to(tmp_path / "a") for p in (tmp_path / "a").rglob("*") if p.is_file())
-    assert [str(p) for p in files] == ["assembly.stl", "assembly_closed.glb", "assembly_open.glb", "build.json",
-                                       "cadgen-manifest.json", "plate.3mf", "stl/distal_link.stl", "stl/palm.stl",
-                                       "stl/proximal_link.stl"]
+    kit = [e["stl"] for e in summary["mandrel_kit"] if e["stl"]]
+    assert len(kit) == 8  # velo-paper: r2 + 0.5 and + 1.0 lie beyond the search bounds
+    assert [str(p) for p in files] == sorted(["assembly.stl", "assembly_closed.glb", "assembly_open.glb", "build.json",
+                                              "cadgen-manifest.json", "plate.3mf", "stl/distal_link.stl",
+                                              "stl/mandrel_j1.stl", "stl/mandrel_j2.stl", "stl/palm.stl",
+                                              "stl/proximal_link.stl", *kit])
     for rel in files:
         assert (tmp_path / "a" / rel).read_bytes() == (tmp_path / "b" / rel).read_bytes(), rel
     with zipfile.ZipFile(io.BytesIO((tmp_path / "a" / "plate.3mf").read_bytes())) as z:
         model = z.read("3D/3dmodel.model").decode()
-    assert model.count("<object ") == 5 and model.count("<item ") == 5
+    assert model.count("<object ") == 9 and model.count("<item ") == 9
     xs = [float(t.split('"')[1]) for t in model.split('<vertex x=')[1:]]
     assert 0.0 <= min(xs) and max(xs) <= BED_MM
     assert not list(tmp_path.glob(".*"))  # no temporary folders left behind

@@ -14,6 +14,7 @@ import pytest
 
 from cadgen.design import load_design
 from cadgen.errors import CadgenError
+from cadgen.geometry.assembly import bodies_with_mandrels
 from cadgen.outdir import MANIFEST
 from cadgen.parts import assemble
 from cadgen.kinetics.cost import design_lengths
@@ -161,7 +162,7 @@ def test_gripper_xml_has_the_parts_a_checker_looks_for(exported):
 
 def test_masses_are_the_solids_at_the_material_density(exported):
     design, _out, model = exported
-    parts = {p.name: p.solid for p in assemble(design).printed}
+    parts = bodies_with_mandrels(design, assemble(design))  # the bodies carry their fitted mandrels
     rho = design.fabrication.density_g_per_cm3 * 1e-6  # kg/mm³
     for body, part in (("palm", "palm"), ("right_proximal", "proximal_link"), ("left_distal", "distal_link")):
         # The mass comes from the solid's mesh, whose vertices manifold3d hands out as float32
