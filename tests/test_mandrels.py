@@ -13,6 +13,9 @@ import pytest
 import trimesh
 
 from cadgen.design import load_design
+from cadgen.geometry.asbuilt import as_built
+from cadgen.kinetics.cost import CostConfig, cost, design_lengths
+from cadgen.simulate.quasistatic import simulate
 from cadgen.geometry.export import write_build
 from cadgen.geometry.mandrel import MANDREL_LIP_MM, flange_lip_mm, mandrel_layout
 from cadgen.geometry.mandrel_kit import entry_problem
@@ -141,3 +144,19 @@ def test_fitted_mandrel_is_what_simulate_and_the_build_use():
     x[14] = 2.0
     assert swapped.with_kinetic_vector(x).mandrels.fitted_r1 == 2.0
     assert json.loads(json.dumps(fitted.to_dict()))["mandrels"]["fitted_r1_mm"] == 2.9
+
+
+def test_a_swapped_mandrel_is_what_simulate_and_the_as_built_line_use():
+    design = load_design(VELO)
+    r2 = round(design.mandrels.r2_mm - 0.5, 3)
+    swapped = design.replace(mandrels=dataclasses.replace(design.mandrels, fitted_r2_mm=r2))
+    rebuilt = design.replace(mandrels=dataclasses.replace(design.mandrels, r2_mm=r2))
+    # cadgen simulate: the finger with the fitted mandrel is the design of that radius.
+    a, b = simulate(swapped, steps=40), simulate(rebuilt, steps=40)
+    assert a.to_json() == b.to_json()
+    assert a.to_json() != simulate(design, steps=40).to_json()
+    # The as-built line wraps the fitted puck and is compared with the fitted model.
+    doc = as_built(swapped, assemble(swapped))
+    assert doc["max_error_mm"]["J2"] <= design.fabrication.max_arm_error_mm
+    assert doc["S"]["model"] == pytest.approx(float(cost(np.array(rebuilt.kinetic_vector()), design_lengths(rebuilt),
+                                                         CostConfig.from_model(rebuilt.model))[0][0]), abs=1e-5)

@@ -45,7 +45,8 @@ def as_built(design: Design, assembly: Assembly) -> dict:
                                     tendon_d_mm=design.fabrication.tendon_diameter_mm,
                                     ends=line_ends(design, geo))
     ps = pose_set(design.model)
-    params = np.array(design.kinetic_vector(), dtype=float)
+    # The model of the finger the fitted mandrels make (a tuning-kit mandrel changes r1 or r2).
+    params = np.array(design.as_fitted().kinetic_vector(), dtype=float)
     lengths = design_lengths(design)
     model = joint_torques(params, lengths, ps.theta1, ps.theta2, mu=0.0, entry=design.model.flexor_entry)
     poses, d1, d2 = [], [], []
