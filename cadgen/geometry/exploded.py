@@ -18,7 +18,7 @@ from .parts import geometry, joint_legs
 from .render import COLOURS, METAL, draw
 
 #: Lift along z between the parts of a joint in the pictures (mm): spring, distal body, bearing, pin.
-LIFT_MM = {"spring": 12.0, "distal": 28.0, "bearing": 46.0, "pin": 70.0}
+LIFT_MM = {"spring": 12.0, "distal": 28.0, "bearing": 46.0, "pin": 70.0, "mandrel": -18.0}
 SPRING_RGB = (0.75, 0.2, 0.2)
 #: Half-size of the box a joint picture crops the two bodies to (mm).
 CROP_MM = 13.0
@@ -51,6 +51,7 @@ def _joint_items(design: Design, assembly: Assembly, joint: str, crop: bool):
     jx = d.palm_length_mm / 2 if joint == "proximal" else d.proximal_length_mm
     theta = open_pose(design.model)[0 if joint == "proximal" else 1]
     prox_name, dist_name = ("palm", "proximal_link") if joint == "proximal" else ("proximal_link", "distal_link")
+    mandrel = "mandrel_j1" if joint == "proximal" else "mandrel_j2"
     prox = parts[prox_name].translate((-jx, 0.0, 0.0))
     dist = parts[dist_name].rotate((0.0, 0.0, math.degrees(theta)))
     if crop:
@@ -69,6 +70,8 @@ def _joint_items(design: Design, assembly: Assembly, joint: str, crop: bool):
          f"3 {ids['bearing']} into its seat, against the shoulder"),
         (hw[f"{joint}_pin"].translate((0.0, 0.0, LIFT_MM["pin"])), METAL,
          f"4 {ids['pin']} through bearing and spring into the blind hole"),
+        *([(parts[mandrel].translate((0.0, 0.0, LIFT_MM["mandrel"])), COLOURS[mandrel],
+            f"5 {mandrel} up into the pocket from the outer face, key in its slot")] if mandrel in parts else []),
     ]
 
 
@@ -112,6 +115,10 @@ def render_exploded_finger(design: Design, assembly: Assembly, path: Path) -> No
                       METAL, f"{joint} bearing"))
         items.append((h[f"{joint}_pin"].translate((jx, 0.0, base + step + LIFT_MM["pin"] - LIFT_MM["distal"])),
                       METAL, f"{joint} pin"))
+        mandrel = "mandrel_j1" if joint == "proximal" else "mandrel_j2"
+        if mandrel in parts:
+            items.append((parts[mandrel].translate((jx, 0.0, base + LIFT_MM["mandrel"])), COLOURS[mandrel],
+                          f"{joint} mandrel"))
     items.append((parts["proximal_link"].translate((j1, 0.0, step)), COLOURS["proximal_link"], "proximal_link"))
     items.append((parts["distal_link"].translate((j1 + L1, 0.0, 2 * step)), COLOURS["distal_link"], "distal_link"))
     notes = []
