@@ -13,11 +13,14 @@ import pytest
 import trimesh
 
 from cadgen.design import load_design
+from cadgen.errors import StageError
 from cadgen.geometry.asbuilt import as_built
+from cadgen.geometry.assembly import narrowed_to_layout
+from cadgen.geometry.validate import check_mandrel_keys
 from cadgen.kinetics.cost import CostConfig, cost, design_lengths
 from cadgen.simulate.quasistatic import simulate
 from cadgen.geometry.export import write_build
-from cadgen.geometry.mandrel import MANDREL_LIP_MM, flange_lip_mm, mandrel_layout
+from cadgen.geometry.mandrel import MANDREL_LIP_MM, flange_lip_mm, mandrel_layout, radius_limits
 from cadgen.geometry.mandrel_kit import entry_problem
 from cadgen.geometry.orient import choose, oriented
 from cadgen.geometry.parts import geometry
@@ -160,3 +163,24 @@ def test_a_swapped_mandrel_is_what_simulate_and_the_as_built_line_use():
     assert doc["max_error_mm"]["J2"] <= design.fabrication.max_arm_error_mm
     assert doc["S"]["model"] == pytest.approx(float(cost(np.array(rebuilt.kinetic_vector()), design_lengths(rebuilt),
                                                          CostConfig.from_model(rebuilt.model))[0][0]), abs=1e-5)
+
+
+def test_search_bounds_carry_the_mandrel_limits():
+    design = load_design(VELO)
+    asm = assemble(design)
+    narrowed = narrowed_to_layout(design, asm.hardware)
+    lo2, hi2 = dict(narrowed.bounds)["r2"]
+    geo = geometry(design, asm.hardware)
+    ml = mandrel_layout(design, geo, "distal")
+    # the top of the layout's range is where the flanges keep exactly the lip; the search takes
+    # the tighter of it and the template's bound
+    limits = radius_limits(design, geo)
+    assert flange_lip_mm(ml, limits["r2"][1]) == pytest.approx(MANDREL_LIP_MM)
+    assert hi2 == pytest.approx(min(limits["r2"][1], 3.5)) and lo2 == pytest.approx(limits["r2"][0])
+    # at the bottom of r2's range the key keeps the wall to both aux channels; below it, not
+    walls = check_mandrel_keys(design.replace(mandrels=dataclasses.replace(design.mandrels, r2_mm=lo2)),
+                               asm.hardware)
+    assert min(walls.values()) >= design.fabrication.min_wall_mm - 1e-6
+    with pytest.raises(StageError, match="J2 mandrel's key"):
+        check_mandrel_keys(design.replace(mandrels=dataclasses.replace(design.mandrels, r2_mm=lo2 - 0.2)),
+                           asm.hardware)

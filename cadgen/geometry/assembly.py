@@ -29,7 +29,7 @@ from ..optimize.problems import default_bounds
 from . import features as f
 from .envelope import joint_spring_envelope
 from .layout import PALM_BASE_DEPTH_MM, SCREW_ZONE_MM, extensor_pocket, joint_layout
-from .mandrel import JOINTS as MANDREL_JOINTS, place as place_mandrel
+from .mandrel import JOINTS as MANDREL_JOINTS, place as place_mandrel, radius_limits
 from .mandrel_kit import tuning_kit
 from .parts import (CSG_OVERLAP_MM, EXTENSOR_BEND_MM, MOUNT_HOLE_DEPTH_MM, PAD_RECESS_MM, Hardware, Spring,
                     distal_link, distal_ties, geometry, joint_legs, mandrel_part, pad_intervals, palm, palm_aux_layout,
@@ -357,7 +357,8 @@ def placed(design: Design, assembly: Assembly, theta1: float, theta2: float,
 
 
 def routing_bounds(design: Design, hw: Hardware) -> dict[str, tuple[float, float]]:
-    """x ranges (link frames, mm) in which the part layout can carry the routing points.
+    """x ranges (link frames, mm) in which the part layout can carry the routing points, and the
+    mandrel radii r1, r2 it can carry (:func:`cadgen.geometry.mandrel.radius_limits`).
 
     * t1, t3 (on the body *distal* of a joint): a link's bar starts only where the neighbour's
       knuckle and bar can no longer reach it over the joint range (the trims of
@@ -377,6 +378,7 @@ def routing_bounds(design: Design, hw: Hardware) -> dict[str, tuple[float, float
     d = design.dimensions
     clear = geo.cut_r + geo.boss_r
     t0x = design.routing.t0_mm[0]
+    radii = radius_limits(design, geo)
     lo, hi = palm_flexor_limits(design, geo)
     x0, x1 = palm_flexor_run(design, geo)
     return {
@@ -384,6 +386,7 @@ def routing_bounds(design: Design, hw: Hardware) -> dict[str, tuple[float, float
         "t1x": (-d.proximal_length_mm + geo.e_prox1 + geo.boss_r, 0.0),
         "t2x": (-d.proximal_length_mm, -clear),
         "t3x": (-d.distal_length_mm + geo.e_dist + geo.boss_r, 0.0),
+        **radii,
     }
 
 
@@ -394,6 +397,11 @@ def narrowed_to_layout(design: Design, hw: Hardware) -> Design:
     for name, (lo, hi) in routing_bounds(design, hw).items():
         cur = bounds.get(name, base[name])
         low, high = max(cur[0], lo), min(cur[1], hi)
+        if low > high and name in ("r1", "r2"):
+            raise DesignError(design.source, f"mandrels.{name}_mm", getattr(design.mandrels, f"{name}_mm"),
+                              f"no {name} can be built: the printed mandrels and their bodies carry {lo:.2f} .. "
+                              f"{hi:.2f} mm (cadgen.geometry.mandrel.radius_limits) and the search bounds allow"
+                              f" {cur[0]:.2f} .. {cur[1]:.2f} mm")
         if low > high:
             point = f"routing.{name[:2]}_mm"
             raise DesignError(design.source, point, list(getattr(design.routing, f"{name[:2]}_mm")),

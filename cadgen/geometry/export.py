@@ -33,7 +33,7 @@ from .gltf import GltfMesh, glb_bytes
 from .orient import choose, oriented, placement
 from .render import COLOURS, METAL, render_assembly, render_part
 from .slicer import slice_build
-from .validate import check_interference, check_joint_walls, check_mandrels_seated, check_solid
+from .validate import check_interference, check_joint_walls, check_mandrel_keys, check_mandrels_seated, check_solid
 
 #: Build plate (mm) and the gap kept between parts on it.
 BED_MM = 200.0
@@ -52,12 +52,14 @@ def gate(design: Design, assembly: Assembly) -> dict:
     check_channel_walls(design, assembly.hardware, meshes)
     bodies = bodies_with_mandrels(design, assembly)
     fitted = check_mandrels_seated(design, solids)
+    keys = check_mandrel_keys(design, assembly.hardware)
     worst = check_interference(design, assembly.hardware, bodies)
     tendon = as_built(design, assembly)
     check_arms(design, tendon)
     return {"parts": {n: {"volume_mm3": round(s.volume(), 3), "triangles": len(meshes[n].faces)}
                       for n, s in solids.items()},
             "max_neighbour_overlap_mm3": round(worst, 6), "mandrels_in_pockets_overlap_mm3": fitted,
+            "mandrel_key_walls_mm": keys,
             "tendon": tendon,
             "assembly_check": assembly_check(design, assembly, solids, meshes)}
 

@@ -46,6 +46,8 @@ KEY_HEAD_R_MM = 0.9
 KEY_JAW_MM = 1.2
 #: How far the neck reaches into the flange's circle (mm): one body, no sliver.
 KEY_OVERLAP_MM = 0.5
+#: Allowance for the extensor channel's slope along the proximal link where the J2 key runs (mm).
+KEY_SLOPE_MARGIN_MM = 0.05
 #: Overlap of the puck's layers (mm), so they fuse into one body.
 LAYER_OVERLAP_MM = 0.01
 #: Joints: name in the BOM, the body carrying the mandrel, the key's direction in that body's
@@ -119,6 +121,27 @@ def key_extent(ml: MandrelLayout, grow_mm: float = 0.0) -> np.ndarray:
 def flange_lip_mm(ml: MandrelLayout, r_mm: float) -> float:
     """How far the flanges stand beyond the outer edge of the larger groove's line (mm)."""
     return ml.flange_flat_r_mm - (max(r_mm, ml.constraint_r_mm) + ml.tendon_d_mm / 2)
+
+
+def radius_limits(design: Design, geo) -> dict[str, tuple[float, float]]:
+    """(lowest, highest) groove radius r1 / r2 the mandrels and their bodies can carry (mm):
+
+    * highest: the flanges (the knuckle's size) stand MANDREL_LIP_MM beyond the line;
+    * lowest r2: the J2 key, midway between the extensor's channel (y = -r2) and the constraint
+      tendon's (y = constraint_r) in the layer below them, keeps a minimum wall to both (measured
+      from the channels' round edge; KEY_SLOPE_MARGIN_MM for the extensor's slope along the link);
+    * lowest r1: the flexor groove's disc at least a minimum wall across.
+    """
+    fab = design.fabrication
+    ml = mandrel_layout(design, geo, "distal")
+    half_d = fab.tendon_diameter_mm / 2
+    hi = ml.flange_flat_r_mm - half_d - MANDREL_LIP_MM
+    ch, wall = geo.channel_r, fab.min_wall_mm
+    gap_y = math.sqrt((ch + wall) ** 2 - ch ** 2)
+    key_half = KEY_HEAD_R_MM + ml.slip_mm / 2
+    lo_disc = fab.min_wall_mm / 2 + half_d
+    lo2 = max(lo_disc, 2 * (key_half + gap_y) - design.mandrels.constraint_r_mm + KEY_SLOPE_MARGIN_MM)
+    return {"r1": (lo_disc, hi), "r2": (lo2, hi)}
 
 
 def _cam(r_mm: float, rc_mm: float, half_d: float, inner_sector) -> CrossSection:

@@ -22,7 +22,8 @@ from ..kinetics.travel import open_pose
 from .assembly import joint_hardware, mandrel_frames
 from .layout import joint_ranges
 from .joint import pocket_top
-from .parts import Hardware, geometry, leg_angles
+from .mandrel import key_extent, mandrel_layout
+from .parts import Hardware, _aux_lines_proximal, geometry, leg_angles
 
 
 def to_trimesh(solid: Manifold) -> trimesh.Trimesh:
@@ -221,6 +222,32 @@ def check_mandrels_seated(design: Design, solids: dict[str, Manifold]) -> dict[s
         if v >= MAX_SEATED_OVERLAP_MM3:
             raise StageError("build", f"{body}: the {name} at its seat intersects the body by {v:.3g} mm^3"
                                       f" (allowed < {MAX_SEATED_OVERLAP_MM3:g} mm^3): the pocket does not fit it")
+    return out
+
+
+def check_mandrel_keys(design: Design, hw: Hardware) -> dict[str, float]:
+    """The J2 mandrel's key runs back along the proximal link between the extensor's and the
+    constraint tendon's channels (aux plane) in the layer below them: its outline plus the fit
+    must keep a minimum wall (measured from the channel's round edge) to both. Returns the
+    smallest wall (mm) per channel."""
+    geo = geometry(design, hw)
+    fab = design.fabrication
+    ml = mandrel_layout(design, geo, "distal")
+    pts = key_extent(ml, ml.slip_mm / 2) + np.array([design.dimensions.proximal_length_mm, 0.0])
+    ext, _con = _aux_lines_proximal(design, geo)
+    (x0, y0), (x1, y1) = ext[0][:2], ext[1][:2]
+    y_ext = y0 + (y1 - y0) * (pts[:, 0] - x0) / (x1 - x0)
+    ch, wall = geo.channel_r, fab.min_wall_mm
+    dz = ch  # the key's top face lies at the channels' lowest point (half a slot below the plane)
+    out = {}
+    for name, dy in (("extensor", np.min(pts[:, 1] - y_ext)), ("constraint", np.min(design.mandrels.constraint_r_mm
+                                                                                    - pts[:, 1]))):
+        gap = math.hypot(max(float(dy), 0.0), dz) - ch
+        out[name] = round(gap, 4)
+        if gap < wall - 1e-9:
+            raise StageError("build", f"proximal_link: the J2 mandrel's key leaves {gap:.2f} mm of wall to the {name}"
+                                      f" channel (< {wall:g} mm): r2 = {design.mandrels.r2_mm:g} and constraint_r ="
+                                      f" {design.mandrels.constraint_r_mm:g} mm put the two channels too close together")
     return out
 
 
