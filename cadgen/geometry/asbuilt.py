@@ -20,7 +20,7 @@ from ..kinetics.behaviour import behaviour_margins
 from ..kinetics.cost import CostConfig, cost_terms, design_lengths
 from ..kinetics.finger import FINGERTIP, pose_set
 from ..kinetics.torques import ArmCorrection, joint_torques
-from .assembly import Assembly
+from .assembly import Assembly, bodies_with_mandrels
 from .parts import geometry
 from .tendon_path import line_ends, sections_from_solids, solve
 
@@ -39,12 +39,14 @@ def as_built(design: Design, assembly: Assembly) -> dict:
     """As-built arms at every pose of both pose sets, compared with the model, and S and the
     behaviour margins with the built arms beside the model's (JSON-ready)."""
     geo = geometry(design, assembly.hardware)
-    solids = {p.name: p.solid for p in assembly.printed}
+    # The line wraps the fitted mandrels: they are part of their bodies' flexor-plane sections.
+    solids = bodies_with_mandrels(design, assembly, both_fingers=False)
     sections = sections_from_solids(solids, z_mm=geo.lay.z_flexor,
                                     tendon_d_mm=design.fabrication.tendon_diameter_mm,
                                     ends=line_ends(design, geo))
     ps = pose_set(design.model)
-    params = np.array(design.kinetic_vector(), dtype=float)
+    # The model of the finger the fitted mandrels make (a tuning-kit mandrel changes r1 or r2).
+    params = np.array(design.as_fitted().kinetic_vector(), dtype=float)
     lengths = design_lengths(design)
     model = joint_torques(params, lengths, ps.theta1, ps.theta2, mu=0.0, entry=design.model.flexor_entry)
     poses, d1, d2 = [], [], []

@@ -30,9 +30,11 @@ from . import features as f
 from .constraint_path import span
 from .envelope import joint_spring_envelope
 from .layout import PALM_BASE_DEPTH_MM, SCREW_ZONE_MM, extensor_pocket, joint_layout
+from .mandrel import JOINTS as MANDREL_JOINTS, place as place_mandrel, radius_limits
+from .mandrel_kit import tuning_kit
 from .parts import (CSG_OVERLAP_MM, EXTENSOR_BEND_MM, MOUNT_HOLE_DEPTH_MM, PAD_RECESS_MM, Hardware, Spring,
-                    constraint_channel_ends, distal_link, distal_ties, geometry, joint_legs, pad_intervals, palm,
-                    palm_aux_layout, palm_flexor_limits, palm_flexor_run, proximal_link)
+                    constraint_channel_ends, distal_link, distal_ties, geometry, joint_legs, mandrel_part,
+                    pad_intervals, palm, palm_aux_layout, palm_flexor_limits, palm_flexor_run, proximal_link)
 
 #: Tendon left at each tied end for the knot (mm); every tendon has two ends.
 TIE_OFF_MM = 30.0
@@ -87,6 +89,7 @@ class Assembly:
     vitamins: tuple[Vitamin, ...]
     hardware: Hardware | None = None
     chosen: ChosenParts | None = None  # the bought parts the build was given
+    kit: tuple = ()  # the mandrel tuning kit (cadgen.geometry.mandrel_kit.KitEntry)
 
 
 # --------------------------------------------------------------------------------------------
@@ -210,6 +213,7 @@ def build_assembly(design: Design, chosen: ChosenParts) -> Assembly:
                     " spring pockets with tensioning screws, constraint anchors, M3 mounting holes"),
         PrintedPart("proximal_link", 2, proximal_link(design, hw), "one per finger (identical prints)"),
         PrintedPart("distal_link", 2, distal_link(design, hw), "one per finger (identical prints)"),
+        *fitted_mandrels(design, hw),
     )
     vit: list[Vitamin] = []
     for _finger in ("right", "left"):
@@ -266,7 +270,43 @@ def build_assembly(design: Design, chosen: ChosenParts) -> Assembly:
             vit.append(Vitamin("tendon", chosen.tendon.part_id, 1,
                                f"{name}: path {path:.1f} mm at the open pose + 2 x {TIE_OFF_MM:g} mm tie-off",
                                float(cut)))
-    return Assembly(printed=printed, vitamins=tuple(vit), hardware=hw, chosen=chosen)
+    return Assembly(printed=printed, vitamins=tuple(vit), hardware=hw, chosen=chosen, kit=tuning_kit(design, hw))
+
+
+def fitted_mandrels(design: Design, hw: Hardware) -> tuple[PrintedPart, ...]:
+    """The fitted mandrels (one per joint and finger), each in its joint frame, at the radii the
+    design says are fitted (``mandrels.fitted_r1_mm`` / ``fitted_r2_mm``, else r1 / r2)."""
+    out = []
+    for joint, r in (("proximal", design.mandrels.fitted_r1), ("distal", design.mandrels.fitted_r2)):
+        name, body, _ = MANDREL_JOINTS[joint]
+        label = "J1" if joint == "proximal" else "J2"
+        out.append(PrintedPart(name, 2, mandrel_part(design, hw, joint, r),
+                               f"{label} mandrel r = {r:.3f} mm (constraint {design.mandrels.constraint_r_mm:.3f} mm),"
+                               f" one per finger: slid into the {body.replace('_', ' ')}'s pocket from its outer face"))
+    return tuple(out)
+
+
+def mandrel_frames(design: Design) -> dict[str, tuple[str, float]]:
+    """Mandrel part name -> (the body carrying it, x of its joint in that body's frame)."""
+    d = design.dimensions
+    return {MANDREL_JOINTS["proximal"][0]: ("palm", d.palm_length_mm / 2),
+            MANDREL_JOINTS["distal"][0]: ("proximal_link", d.proximal_length_mm)}
+
+
+def bodies_with_mandrels(design: Design, assembly: Assembly, both_fingers: bool = True) -> dict[str, Manifold]:
+    """The palm and the links with their fitted mandrels in place (each body's frame): what the
+    tendons wrap and what carries mass. The palm gets both fingers' J1 mandrels unless
+    ``both_fingers`` is False (the right finger's only, for the right finger's flexor plane)."""
+    parts = {p.name: p.solid for p in assembly.printed}
+    out = {name: parts[name] for name in ("palm", "proximal_link", "distal_link")}
+    for name, (body, jx) in mandrel_frames(design).items():
+        if name not in parts:
+            continue
+        m = place_mandrel(parts[name], jx)
+        if body == "palm" and both_fingers:
+            m = m + m.rotate((0.0, 180.0, 0.0))
+        out[body] = out[body] + m
+    return out
 
 
 # --------------------------------------------------------------------------------------------
@@ -307,6 +347,10 @@ def placed(design: Design, assembly: Assembly, theta1: float, theta2: float,
             right.append((name, _place(s, j1x, 0.0, theta1)))
         for name, s in joint_hardware(design, assembly.hardware, "distal").items():
             right.append((name, _place(s, j2x, j2y, theta1 + theta2)))
+    for name, (body, jx) in mandrel_frames(design).items():
+        if name in parts:
+            m = place_mandrel(parts[name], jx)
+            right.append((name, m if body == "palm" else _place(m, j1x, 0.0, theta1)))
     out = [("palm", parts["palm"])]
     out += [(f"right_{n}", s) for n, s in right]
     out += [(f"left_{n}", s.rotate((0.0, 180.0, 0.0))) for n, s in right]
@@ -318,7 +362,8 @@ def placed(design: Design, assembly: Assembly, theta1: float, theta2: float,
 
 
 def routing_bounds(design: Design, hw: Hardware) -> dict[str, tuple[float, float]]:
-    """x ranges (link frames, mm) in which the part layout can carry the routing points.
+    """x ranges (link frames, mm) in which the part layout can carry the routing points, and the
+    mandrel radii r1, r2 it can carry (:func:`cadgen.geometry.mandrel.radius_limits`).
 
     * t1, t3 (on the body *distal* of a joint): a link's bar starts only where the neighbour's
       knuckle and bar can no longer reach it over the joint range (the trims of
@@ -338,6 +383,7 @@ def routing_bounds(design: Design, hw: Hardware) -> dict[str, tuple[float, float
     d = design.dimensions
     clear = geo.cut_r + geo.boss_r
     t0x = design.routing.t0_mm[0]
+    radii = radius_limits(design, geo)
     lo, hi = palm_flexor_limits(design, geo)
     x0, x1 = palm_flexor_run(design, geo)
     return {
@@ -345,6 +391,7 @@ def routing_bounds(design: Design, hw: Hardware) -> dict[str, tuple[float, float
         "t1x": (-d.proximal_length_mm + geo.e_prox1 + geo.boss_r, 0.0),
         "t2x": (-d.proximal_length_mm, -clear),
         "t3x": (-d.distal_length_mm + geo.e_dist + geo.boss_r, 0.0),
+        **radii,
     }
 
 
@@ -355,6 +402,11 @@ def narrowed_to_layout(design: Design, hw: Hardware) -> Design:
     for name, (lo, hi) in routing_bounds(design, hw).items():
         cur = bounds.get(name, base[name])
         low, high = max(cur[0], lo), min(cur[1], hi)
+        if low > high and name in ("r1", "r2"):
+            raise DesignError(design.source, f"mandrels.{name}_mm", getattr(design.mandrels, f"{name}_mm"),
+                              f"no {name} can be built: the printed mandrels and their bodies carry {lo:.2f} .. "
+                              f"{hi:.2f} mm (cadgen.geometry.mandrel.radius_limits) and the search bounds allow"
+                              f" {cur[0]:.2f} .. {cur[1]:.2f} mm")
         if low > high:
             point = f"routing.{name[:2]}_mm"
             raise DesignError(design.source, point, list(getattr(design.routing, f"{name[:2]}_mm")),

@@ -23,7 +23,7 @@ from ..design import Design
 from ..errors import StageError
 from ..kinetics.travel import open_pose
 from .asbuilt import as_built, check_arms
-from .assembly import Assembly, closed_pose, placed
+from .assembly import Assembly, bodies_with_mandrels, closed_pose, placed
 from .assembly_check import (check_fingers, check_insertions, check_legs, check_nut_and_heads, check_shoulders,
                              check_tendons, insertions, measured_fits)
 from .channels import check_channel_walls, check_exit_posts, check_palm_flexor_layout
@@ -35,7 +35,7 @@ from .orient import choose, oriented, placement
 from .parts import constraint_channel_ends, geometry
 from .render import COLOURS, METAL, render_assembly, render_part
 from .slicer import slice_build
-from .validate import check_interference, check_joint_walls, check_solid
+from .validate import check_interference, check_joint_walls, check_mandrel_keys, check_mandrels_seated, check_solid
 
 #: Build plate (mm) and the gap kept between parts on it.
 BED_MM = 200.0
@@ -52,13 +52,18 @@ def gate(design: Design, assembly: Assembly) -> dict:
     check_exit_posts(design, assembly.hardware, meshes)
     check_joint_walls(design, assembly.hardware, meshes)
     check_channel_walls(design, assembly.hardware, meshes)
-    worst = check_interference(design, assembly.hardware, solids)
+    bodies = bodies_with_mandrels(design, assembly)
+    fitted = check_mandrels_seated(design, solids)
+    keys = check_mandrel_keys(design, assembly.hardware)
+    worst = check_interference(design, assembly.hardware, bodies)
     tendon = as_built(design, assembly)
     check_arms(design, tendon)
     constraint = constraint_coupling(design, constraint_channel_ends(design, geometry(design, assembly.hardware)))
     return {"constraint": constraint, "parts": {n: {"volume_mm3": round(s.volume(), 3), "triangles": len(meshes[n].faces)}
                       for n, s in solids.items()},
-            "max_neighbour_overlap_mm3": round(worst, 6), "tendon": tendon,
+            "max_neighbour_overlap_mm3": round(worst, 6), "mandrels_in_pockets_overlap_mm3": fitted,
+            "mandrel_key_walls_mm": keys,
+            "tendon": tendon,
             "assembly_check": assembly_check(design, assembly, solids, meshes)}
 
 
@@ -227,12 +232,20 @@ def write_build_files(design: Design, assembly: Assembly, folder: Path, summary:
     flat = {p.name: clean(oriented(p.solid, orientation[p.name])) for p in assembly.printed}
     for name, solid in flat.items():
         atomic.write_bytes(tmp / "stl" / f"{name}.stl", stl_bytes([mesh_arrays(solid)]))
+    # The tuning kit's mandrels, each in its part's print orientation (they are the same shape).
+    kit_files = []
+    for entry in assembly.kit:
+        if entry.solid is not None:
+            (tmp / "stl" / "kit").mkdir(exist_ok=True)
+            atomic.write_bytes(tmp / entry.stl, stl_bytes([mesh_arrays(clean(oriented(entry.solid,
+                                                                                       orientation[entry.part])))]))
+            kit_files.append(entry.stl)
     plate = [(n, clean(s)) for n, s in plate_objects(flat, {p.name: p.quantity for p in assembly.printed})]
     atomic.write_bytes(tmp / "plate.3mf", threemf_bytes(plate))
     th_open, th_closed = open_pose(design.model), closed_pose(design)
     at_open = placed(design, assembly, *th_open)
     atomic.write_bytes(tmp / "assembly.stl", stl_bytes([mesh_arrays(clean(s)) for _, s in at_open]))
-    files = ["stl/" + f"{n}.stl" for n in flat] + ["plate.3mf", "assembly.stl"]
+    files = ["stl/" + f"{n}.stl" for n in flat] + kit_files + ["plate.3mf", "assembly.stl"]
     # Read every printable file back: what a user gets must pass, not only the solids.
     checked = check_written(tmp, [f for f in files if f.endswith(".stl")], "plate.3mf",
                             one_body={"assembly.stl": False})
@@ -261,6 +274,7 @@ def write_build_files(design: Design, assembly: Assembly, folder: Path, summary:
     sliced = slice_build(tmp, print_info) if slice_parts else None
     summary = {"design": design.name, **summary, "files": files, "files_checked": checked,
                "orientation": print_info, **({"slicing": sliced} if sliced is not None else {}),
+               "mandrel_kit": [e.to_json() for e in assembly.kit],
                "vitamins": [[v.kind, v.part_id, v.quantity, v.length_mm, v.note] for v in assembly.vitamins]}
     atomic.write_text(tmp / "build.json", json.dumps(summary, indent=1, sort_keys=True) + "\n")
     return summary
