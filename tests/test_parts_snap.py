@@ -37,7 +37,7 @@ def test_a_short_spring_room_cannot_hold_the_pretension():
 
 def test_snap_fixes_rates_records_ids_and_respects_the_parts():
     design = load_design(VELO)
-    result = snap_design(design, budget_s=2.0, seed=3)
+    result = snap_design(design, max_evals=4800, seed=3)  # an evaluation count: the same result on any machine
     after, chosen = result.after, result.chosen
     assert after.springs.k1_nmm_per_rad == chosen.proximal_spring.rate_nmm_per_rad
     assert after.springs.k2_nmm_per_rad == chosen.distal_spring.rate_nmm_per_rad
@@ -50,8 +50,11 @@ def test_snap_fixes_rates_records_ids_and_respects_the_parts():
     assert bounds["dl"][0] <= after.springs.extensor_pretension_mm <= bounds["dl"][1]
     assert result.S_after <= result.report["S_snapped"] + 1e-12
     # the snapped design's own ids now select exactly these parts, strictly
+    # (the line is chosen again for the snapped design, whose squeezing tension changed)
     again = chosen_parts(after, strict=True)
-    assert again.ids() == chosen.ids()
+    assert {k: v for k, v in again.ids().items() if k != "tendon"} == \
+        {k: v for k, v in chosen.ids().items() if k != "tendon"}
+    assert again.ids()["tendon"] == after.parts.tendon_line
     assert all(v is None for v in again.selections.values())  # taken from design.parts, not selected
     travel1, _ = joint_travel_rad(after)
     assert after.springs.pretension1_rad + travel1 <= chosen.proximal_spring.max_deflection_rad
