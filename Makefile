@@ -56,8 +56,12 @@ python:
 gripper: $(STAMP)
 	$(BIN)/cadgen gripper templates/default.toml --out out/gripper
 
+# Both cores (pytest-xdist): each test file runs on one worker; the files that share the
+# pipeline fixture (tests/conftest.py: first_run) are one group, so it is computed once.
+# A serial run: `make test TEST_ARGS=`.
+TEST_ARGS ?= -n 2 --dist loadgroup
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q $(TEST_ARGS)
 
 # The golden smoke test alone, e.g. `make test-golden PYTHON=python3.13 VENV=.venv-3.13`.
 test-golden: $(STAMP)

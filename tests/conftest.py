@@ -15,6 +15,14 @@ from cadgen.pipeline import run_pipeline  # noqa: E402  (after MUJOCO_GL)
 
 ROOT = Path(__file__).resolve().parents[1]
 TEMPLATES = ROOT / "templates"
+
+
+def pytest_collection_modifyitems(config, items):
+    """With pytest-xdist's ``--dist loadgroup`` (make test), keep each test file on one worker (its
+    module fixtures are built once) unless the file names a group of its own (``xdist_group``)."""
+    for item in items:
+        if item.get_closest_marker("xdist_group") is None:
+            item.add_marker(pytest.mark.xdist_group(item.module.__name__))
 DEFAULT = TEMPLATES / "default.toml"
 BUDGET_S = 2.0
 

@@ -23,6 +23,9 @@ from cadgen.pipeline import STAGES, run_pipeline
 
 from .conftest import BUDGET_S, DEFAULT
 
+#: The files sharing the pipeline fixture run on one pytest-xdist worker (it is computed once).
+pytestmark = pytest.mark.xdist_group("first_run")
+
 
 def _files(root: Path) -> dict[str, bytes]:
     return {str(p.relative_to(root)): p.read_bytes() for p in sorted(root.rglob("*")) if p.is_file()}

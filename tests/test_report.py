@@ -25,6 +25,9 @@ from cadgen.pipeline import run_pipeline
 
 from .conftest import BUDGET_S, DEFAULT
 
+#: The files sharing the pipeline fixture run on one pytest-xdist worker (it is computed once).
+pytestmark = pytest.mark.xdist_group("first_run")
+
 
 def _doc(out: Path) -> tuple[str, dict]:
     return (out / "report.md").read_text(), json.loads((out / "design.json").read_text())

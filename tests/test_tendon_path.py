@@ -20,6 +20,9 @@ from cadgen.geometry.slicer import find_slicer, slice_file
 from cadgen.parts import assemble
 from cadgen.geometry.tendon_path import Sections, _shortest, grow
 
+#: The files sharing the pipeline fixture run on one pytest-xdist worker (it is computed once).
+pytestmark = pytest.mark.xdist_group("first_run")
+
 ROOT = Path(__file__).resolve().parents[1]
 VELO = ROOT / "templates" / "velo-paper.toml"
 
