@@ -13,7 +13,7 @@ import math
 import time
 from pathlib import Path
 
-from cadgen.bom.actuator import actuator_requirements
+from cadgen.kinetics.actuator import actuator_requirements
 from cadgen.catalog.actuator_select import ROTATION_MARGIN
 from cadgen.catalog.actuators import actuators
 from cadgen.design import load_design

@@ -174,7 +174,11 @@ class Fabrication:
     min_wall_mm: float = spec(1.2, check=_between(0.4, 10.0), doc="minimum wall around channels, bores, pockets")
     max_boss_mm: float = spec(4.0, check=_between(0.0, 20.0), doc="how far a routing point may lie outside its bar")
     link_width_mm: float = spec(14.0, check=_between(4.0, 60.0), doc="finger width along the joint axes")
-    grip_force_n: float = spec(10.0, check=_between(0.1, 1000.0),
+    # A stated requirement the catalog's buildable motors can meet: at 2 N per finger the paper's
+    # design needs 41 N at a 4 mm spool (246 N·mm at a 1.5 safety factor), within the XL430-W250-T's
+    # 280 N·mm; 10 N would need 896 N·mm, which no row with a known case hole pattern has
+    # (docs/actuator.md).
+    grip_force_n: float = spec(2.0, check=_between(0.1, 1000.0),
                                doc="grip force per finger the tendon line and actuator are sized for")
     bearing: str = spec("MR63", doc="joint bearing catalog id")
     material: str = spec("PLA", doc="print material")

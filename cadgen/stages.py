@@ -284,7 +284,7 @@ class BomStage(_NothingToRestore):
         design = ctx.designs["snap"]
         # The build stage's assembly when it ran in this process; a reused build is rebuilt.
         assembly = ctx.assembly if ctx.assembly is not None else assemble(design)
-        doc = bom_document(design, assembly, grip_force_n=design.fabrication.grip_force_n, prices=ctx.prices)
+        doc = bom_document(design, assembly, prices=ctx.prices)
         paths = write_bom(doc, ctx.out)
         return BomResult(document=doc), sorted(str(Path(p).relative_to(ctx.out)) for p in paths)
 

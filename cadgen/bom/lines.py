@@ -13,11 +13,11 @@ from __future__ import annotations
 import math
 
 from ..catalog import load
+from ..catalog.actuators import actuator, as_dict
 from ..catalog.prices import PriceList
 from ..design import Design
 from ..errors import CadgenError
 from ..geometry.assembly import Assembly
-from ..kinetics.actuator import actuator_requirements
 from ..kinetics.travel import joint_travel_rad
 from ..parts.buildable import spring_reasons, tendon_warnings
 
@@ -31,6 +31,7 @@ _CATALOG = {
     "nut": (load.nut, "nuts.csv"),
     "tendon": (load.tendon_line, "tendon_lines.csv"),
     "pad": (load.pad, "pads.csv"),
+    "actuator": (actuator, "actuators.csv"),
 }
 KIND_ORDER = tuple(_CATALOG)
 
@@ -59,6 +60,11 @@ def _describe(kind: str, row) -> str:
         return f"hex nut {row.thread}"
     if kind == "tendon":
         return f"braided line {row.diameter_mm:g} mm, rated {row.rated_load_n:.4g} N"
+    if kind == "actuator":
+        turns = ", multi-turn mode" if row.multi_turn else ""
+        return (f"{row.kind.replace('_', ' ')} {row.part_id}: stall {row.stall_torque_nmm:g} N·mm, rated"
+                f" {row.rated_torque_used_nmm:g} N·mm{'' if row.rated_is_published else ' (0.2 x stall)'} at"
+                f" {row.voltage_v:g} V, {row.no_load_speed_rpm:g} rev/min, {row.rotation_range_deg:g} deg{turns}")
     return f"pad {row.thickness_mm:g} x {row.width_mm:g} x {row.length_mm:g} mm"
 
 
@@ -150,6 +156,7 @@ def bom_lines(design: Design, assembly: Assembly, prices: PriceList | None = Non
                         if v.kind in ("torsion_spring", "extension_spring") else ""),
             "source": f"catalog {filename} row {v.part_id}: {row.source}",
             "note": v.note,
+            **({"catalog_row": as_dict(row)} if v.kind == "actuator" else {}),
             "_price": _unit_price(v, row, filename, prices),
         }
     for key in sorted(merged):
@@ -164,8 +171,7 @@ def bom_lines(design: Design, assembly: Assembly, prices: PriceList | None = Non
     return lines
 
 
-def bom_document(design: Design, assembly: Assembly, *, grip_force_n: float,
-                 prices: PriceList | None = None) -> dict:
+def bom_document(design: Design, assembly: Assembly, *, prices: PriceList | None = None) -> dict:
     """The whole BOM: lines, totals, chosen-part warnings and the actuator requirements.
 
     ``totals.known_cost_usd`` sums the lines with a price and is None when no line has one (an
@@ -173,8 +179,8 @@ def bom_document(design: Design, assembly: Assembly, *, grip_force_n: float,
     lines = bom_lines(design, assembly, prices)
     known = [ln["total_cost_usd"] for ln in lines if ln["total_cost_usd"] is not None]
     chosen = assembly.chosen
-    act = actuator_requirements(design, grip_force_n)
-    act = {k: v for k, v in act.items() if k != "fingertip_poses"}
+    # The one requirement, computed when the parts were chosen (cadgen.parts.chosen_parts).
+    act = {k: v for k, v in chosen.actuator_requirement.items() if k != "fingertip_poses"}
     return {
         "design": design.name,
         "material": design.fabrication.material,
@@ -197,4 +203,16 @@ def bom_document(design: Design, assembly: Assembly, *, grip_force_n: float,
         },
         "actuator": {k: (_r(v, 2) if isinstance(v, float) else
                          [_r(x, 2) for x in v] if isinstance(v, list) else v) for k, v in act.items()},
+        "actuator_choice": _json_floats(chosen.actuator.to_dict()) if chosen.actuator is not None else None,
     }
+
+
+def _json_floats(value, digits: int = 4):
+    """Floats rounded for the BOM document (nested dicts and lists)."""
+    if isinstance(value, float):
+        return _r(value, digits)
+    if isinstance(value, dict):
+        return {k: _json_floats(v, digits) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_floats(v, digits) for v in value]
+    return value

@@ -29,6 +29,7 @@ from typing import Callable, Sequence
 
 from ..errors import CadgenError
 from . import load, springcalc
+from .actuator_select import ActuatorChoice
 from .load import ExtensionSpring, TendonLine, TorsionSpring
 
 # Tendon line: rated (unknotted) load >= this factor x the largest tendon force of the model.
@@ -73,12 +74,18 @@ class ChosenParts:
     extensor_spring: ExtensionSpring
     tendon: TendonLine
     selections: dict[str, Selection | None]
+    #: The one actuator requirement of the design (:func:`cadgen.kinetics.actuator.actuator_requirements`
+    #: at its grip force), the motor chosen for it, or the one-line reason none is.
+    actuator_requirement: dict | None = None
+    actuator: "ActuatorChoice | None" = None
+    actuator_refusal: str | None = None
 
     def ids(self) -> dict[str, str]:
         return {"bearing": self.bearing.part_id, "pin": self.pin.part_id,
                 "proximal_spring": self.proximal_spring.part_id,
                 "distal_spring": self.distal_spring.part_id,
-                "extensor_spring": self.extensor_spring.part_id, "tendon": self.tendon.part_id}
+                "extensor_spring": self.extensor_spring.part_id, "tendon": self.tendon.part_id,
+                **({"actuator": self.actuator.actuator.part_id} if self.actuator is not None else {})}
 
 
 # --------------------------------------------------------------------------------------------

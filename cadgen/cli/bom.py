@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import click
@@ -29,10 +30,12 @@ def command(template: str, out_dir: str, grip_force_n: float, prices_path: str |
     """Write the BOM of TEMPLATE: printed parts, springs, bearings, pins, screws, tendons, pads."""
     design = load_design(template)
     prices = load_prices(prices_path) if prices_path else None
-    if grip_force_n is None:
-        grip_force_n = design.fabrication.grip_force_n
+    if grip_force_n is not None:
+        # the one requirement (and the motor chosen for it) is stated for this grip
+        design = dataclasses.replace(design, fabrication=dataclasses.replace(design.fabrication,
+                                                                             grip_force_n=grip_force_n))
     with open_out_dir(out_dir, command="bom", claims=("bom.json", "bom.csv", "bom.md"), force=force) as out:
-        doc = bom_document(design, assemble(design), grip_force_n=grip_force_n, prices=prices)
+        doc = bom_document(design, assemble(design), prices=prices)
         names = [p.name for p in write_bom(doc, out.staging)]
     for name in names:
         click.echo(str(Path(out_dir) / name))

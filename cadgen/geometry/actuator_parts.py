@@ -1,9 +1,7 @@
-"""The actuator's printed parts for a design in one call: the catalog choice, the spool on its horn
-and the bracket, with the bought parts they need.
-
-Inputs are the actuator requirement (spool force over the stroke, flexor travel) computed once
-elsewhere, and the design's ``[actuator]`` and ``[fabrication]`` sections; the choice is made
-once here and the spool and bracket are sized from that one record.
+"""The actuator's printed parts for a design: the spool on its horn and the bracket, sized from
+the one actuator choice (:func:`cadgen.parts.choose.choose_actuator`), with the bought parts they
+need; and, placed under the palm (:mod:`cadgen.geometry.drive`), the bracket's palm side with the
+flexors' run-out to the spool.
 """
 
 from __future__ import annotations
@@ -14,7 +12,9 @@ from manifold3d import Manifold
 
 from ..catalog.actuator_select import ActuatorChoice, select_actuator
 from ..design import Design
+from .drive import DriveLayout, drive_layout, palm_side
 from .motor_mount import MountLayout, motor_mount, mount_layout
+from .parts import Geometry
 from .spool import SpoolLayout, spool, spool_layout
 
 
@@ -35,21 +35,56 @@ class ActuatorParts:
                 *self.spool_layout.bom_lines(), *self.mount_layout.bom_lines()]
 
 
-def actuator_parts(design: Design, *, spool_force_n, travel_mm: float,
-                   spool_radius_min_mm: float | None = None) -> ActuatorParts:
-    """Choose the actuator and build its spool and bracket (CadgenError/StageError in one line).
+@dataclass(frozen=True)
+class Drive:
+    """The actuator's parts placed under the palm: the layout and the bracket in the palm frame
+    (motor plate, ribs and robot face from :mod:`cadgen.geometry.motor_mount` joined to the top
+    plate, pillars and flexor lugs of :func:`cadgen.geometry.drive.palm_side`)."""
 
-    ``spool_radius_min_mm`` overrides the template's lower radius bound (for example the larger
-    of it and the line's minimum bend radius).
-    """
+    parts: ActuatorParts
+    layout: DriveLayout
+    bracket: Manifold
+
+    def spool_placed(self) -> Manifold:
+        """The spool on the horn, in the palm frame."""
+        return self.parts.spool.transform(self.layout.spool_to_palm())
+
+    def in_palm(self, solid_in_body_frame: Manifold) -> Manifold:
+        """A solid drawn in the actuator's body frame, placed in the palm frame."""
+        return solid_in_body_frame.transform(self.layout.body_to_palm())
+
+
+def parts_for_choice(design: Design, choice: ActuatorChoice, travel_mm: float) -> ActuatorParts:
+    """Spool and bracket (own frames) for an actuator already chosen."""
     a, fab = design.actuator, design.fabrication
-    r_min = a.spool_radius_min_mm if spool_radius_min_mm is None else spool_radius_min_mm
-    choice = select_actuator(spool_force_n=spool_force_n, travel_mm=travel_mm, spool_radius_min_mm=r_min,
-                             spool_radius_max_mm=a.spool_radius_max_mm, safety_factor=a.safety_factor, part=a.part,
-                             line_diameter_mm=fab.tendon_diameter_mm, clearance_mm=fab.running_clearance_mm)
     sp = spool_layout(actuator=choice.actuator, line_radius_mm=choice.spool_radius_mm, travel_mm=travel_mm,
                       line_diameter_mm=fab.tendon_diameter_mm, channel_clearance_mm=fab.channel_clearance_mm,
                       running_clearance_mm=fab.running_clearance_mm, min_wall_mm=fab.min_wall_mm)
     mt = mount_layout(actuator=choice.actuator, robot_flange=a.robot_flange, opening_radius_mm=sp.hub_radius_mm,
                       running_clearance_mm=fab.running_clearance_mm, min_wall_mm=fab.min_wall_mm)
     return ActuatorParts(choice=choice, spool_layout=sp, spool=spool(sp), mount_layout=mt, mount=motor_mount(mt))
+
+
+def actuator_parts(design: Design, *, spool_force_n, travel_mm: float,
+                   spool_radius_min_mm: float | None = None) -> ActuatorParts:
+    """Choose the actuator for a given spool force and travel and build its spool and bracket
+    (CadgenError/StageError in one line); the pipeline uses the choice made once in
+    :func:`cadgen.parts.chosen_parts` and :func:`drive_for` instead.
+
+    ``spool_radius_min_mm`` overrides the template's lower radius bound.
+    """
+    a, fab = design.actuator, design.fabrication
+    r_min = a.spool_radius_min_mm if spool_radius_min_mm is None else spool_radius_min_mm
+    choice = select_actuator(spool_force_n=spool_force_n, travel_mm=travel_mm, spool_radius_min_mm=r_min,
+                             spool_radius_max_mm=a.spool_radius_max_mm, safety_factor=a.safety_factor, part=a.part,
+                             line_diameter_mm=fab.tendon_diameter_mm, clearance_mm=fab.running_clearance_mm)
+    return parts_for_choice(design, choice, travel_mm)
+
+
+def drive_for(design: Design, geo: Geometry, choice: ActuatorChoice, travel_mm: float) -> Drive:
+    """The chosen actuator's parts placed under the palm, the bracket whole in the palm frame."""
+    parts = parts_for_choice(design, choice, travel_mm)
+    layout = drive_layout(design, geo, parts.spool_layout, horn_protrusion_mm=choice.actuator.horn_protrusion_mm)
+    extra, cuts = palm_side(layout, plate_mm=parts.mount_layout.plate_mm)
+    bracket = (parts.mount.transform(layout.body_to_palm()) + extra) - cuts
+    return Drive(parts=parts, layout=layout, bracket=bracket)

@@ -27,6 +27,8 @@ from ..kinetics.travel import joint_travel_rad, open_pose
 from ..kinetics.torques import joint_torques
 from ..optimize.problems import default_bounds
 from . import features as f
+from .actuator_parts import Drive, drive_for
+from .drive import TOP_PLATE_MM
 from .envelope import joint_spring_envelope
 from .layout import PALM_BASE_DEPTH_MM, SCREW_ZONE_MM, extensor_pocket, joint_layout
 from .parts import (CSG_OVERLAP_MM, EXTENSOR_BEND_MM, MOUNT_HOLE_DEPTH_MM, PAD_RECESS_MM, Hardware, Spring,
@@ -35,12 +37,14 @@ from .parts import (CSG_OVERLAP_MM, EXTENSOR_BEND_MM, MOUNT_HOLE_DEPTH_MM, PAD_R
 
 #: Tendon left at each tied end for the knot (mm); every tendon has two ends.
 TIE_OFF_MM = 30.0
-#: Flexor length from the palm's bottom face to the motor's spool, below the palm (mm).
+#: Flexor length from the palm's bottom face to the motor's spool, below the palm (mm), for the
+#: simulators' stand-in drum; the cut length uses the built run-out (:mod:`cadgen.geometry.drive`).
 MOTOR_LEAD_MM = 60.0
 #: How far the silicone pads stand proud of the inner faces (mm): pad thickness - recess depth.
 PAD_PROUD_MM = 0.5
-#: Mounting plate below the palm the mounting screws pass (mm): screw = plate + thread engagement.
-MOUNT_PLATE_MM = 4.0
+#: Mounting plate below the palm the mounting screws pass (mm): screw = plate + thread engagement;
+#: the motor bracket's top plate.
+MOUNT_PLATE_MM = TOP_PLATE_MM
 #: Shortest thread a mounting screw must have in the palm's tapped hole (mm).
 MOUNT_THREAD_ENGAGEMENT_MM = 6.0
 #: Extensor tensioning screw: reach beyond the palm's screw zone, at least (nut and first
@@ -86,6 +90,7 @@ class Assembly:
     vitamins: tuple[Vitamin, ...]
     hardware: Hardware | None = None
     chosen: ChosenParts | None = None  # the bought parts the build was given
+    drive: Drive | None = None  # motor, spool and bracket placed under the palm
 
 
 # --------------------------------------------------------------------------------------------
@@ -125,10 +130,11 @@ def closed_pose(design: Design) -> tuple[float, float]:
     return t1, math.pi / 2 - t1
 
 
-def tendon_paths(design: Design, hw: Hardware, extensor_spring) -> dict[str, float]:
+def tendon_paths(design: Design, hw: Hardware, extensor_spring, motor_lead_mm: float = MOTOR_LEAD_MM
+                 ) -> dict[str, float]:
     """Length of each tendon of one finger between its two ends at the open pose (mm).
 
-    flexor: spool lead + palm channel from the bottom face to t0 + the kinetic path t0..t3
+    flexor: spool lead (``motor_lead_mm``: the run-out to the drum and the turns on it) + palm channel from the bottom face to t0 + the kinetic path t0..t3
     (:func:`cadgen.kinetics.torques.joint_torques`, taut string over the mandrels).
     extensor: distal tie bore, outer wraps r2 (theta2 - asin s) and r1 (theta1 + asin s) with the
     outer common tangent sqrt(L1^2 - (r1 - r2)^2) between them (s = (r1 - r2) / L1), the palm's
@@ -146,7 +152,7 @@ def tendon_paths(design: Design, hw: Hardware, extensor_spring) -> dict[str, flo
     e /= np.linalg.norm(e)
     bottom = -d.palm_thickness_mm / 2 - PALM_BASE_DEPTH_MM
     palm_channel = (design.routing.t0_mm[1] - bottom) / max(e[1], 1e-6)
-    flexor = MOTOR_LEAD_MM + palm_channel + float(t.flexor_length[0, 0])
+    flexor = motor_lead_mm + palm_channel + float(t.flexor_length[0, 0])
 
     j1 = d.palm_length_mm / 2
     r1, r2, rc, L1 = m.r1_mm, m.r2_mm, m.constraint_r_mm, d.proximal_length_mm
@@ -200,11 +206,20 @@ def build_assembly(design: Design, chosen: ChosenParts) -> Assembly:
     parts chosen for it (:func:`cadgen.parts.chosen_parts`)."""
     hw = hardware(design, chosen)
     pin = chosen.pin
+    if chosen.actuator is None:
+        raise StageError("build", f"actuator: {chosen.actuator_refusal}")
+    drive = drive_for(design, geometry(design, hw), chosen.actuator, chosen.actuator_requirement["travel_max_mm"])
+    sp = drive.parts.spool_layout
     printed = (
         PrintedPart("palm", 1, palm(design, hw), "both proximal joints, flexor exits, extensor"
                     " spring pockets with tensioning screws, constraint anchors, M3 mounting holes"),
         PrintedPart("proximal_link", 2, proximal_link(design, hw), "one per finger (identical prints)"),
         PrintedPart("distal_link", 2, distal_link(design, hw), "one per finger (identical prints)"),
+        PrintedPart("spool", 1, drive.parts.spool, f"on the {chosen.actuator.actuator.part_id} horn: two drums"
+                    f" of line radius {sp.line_radius_mm:g} mm, tie-off post"),
+        PrintedPart("motor_bracket", 1, drive.bracket, f"holds the {chosen.actuator.actuator.part_id} by its case"
+                    " holes under the palm, flexor lugs, robot face"
+                    + (f" ({design.actuator.robot_flange})" if design.actuator.robot_flange != "none" else "")),
     )
     vit: list[Vitamin] = []
     for _finger in ("right", "left"):
@@ -245,7 +260,14 @@ def build_assembly(design: Design, chosen: ChosenParts) -> Assembly:
                            " to the end of its trap: centred on the screw axis)"))
         vit.append(Vitamin("screw", anchor.part_id, 1, "constraint tendon anchor (tendon wound on it)"))
     for _side in ("right", "left"):
-        vit.append(Vitamin("screw", mount.part_id, 1, f"mounting: tapped hole, plate up to {MOUNT_PLATE_MM:g} mm"))
+        vit.append(Vitamin("screw", mount.part_id, 1, f"bracket to palm: up through the bracket's pillar (head on"
+                                                      f" its {MOUNT_PLATE_MM:g} mm top plate) into the palm's"
+                                                      " tapped hole"))
+    act = chosen.actuator.actuator
+    vit.append(Vitamin("actuator", act.part_id, 1, f"in the bracket, horn up; spool radius"
+                                                   f" {chosen.actuator.spool_radius_mm:g} mm; {act.voltage_v:g} V"))
+    for line in drive.parts.spool_layout.bom_lines() + drive.parts.mount_layout.bom_lines():
+        vit.append(Vitamin("screw", line["part_id"], line["qty"], line["what"]))
     for link, interval in pad_intervals(design, hw).items():
         if interval is None:
             continue
@@ -254,14 +276,16 @@ def build_assembly(design: Design, chosen: ChosenParts) -> Assembly:
         for _finger in ("right", "left"):
             vit.append(Vitamin("pad", pad.part_id, 1, f"{link}: trimmed to {x1 - x0:.1f} x {z1 - z0:.1f} mm"
                                                        f" for its recess"))
-    paths = tendon_paths(design, hw, chosen.extensor_spring)
-    for name, path in paths.items():
-        cut = round(path + 2 * TIE_OFF_MM, 1)
-        for _finger in ("right", "left"):
+    on_drum = sp.turns_per_drum * 2 * math.pi * sp.line_radius_mm
+    for finger, run in zip(("right", "left"), drive.layout.runouts):
+        paths = tendon_paths(design, hw, chosen.extensor_spring, motor_lead_mm=run.length_mm() + on_drum)
+        for name, path in paths.items():
+            cut = round(path + 2 * TIE_OFF_MM, 1)
             vit.append(Vitamin("tendon", chosen.tendon.part_id, 1,
-                               f"{name}: path {path:.1f} mm at the open pose + 2 x {TIE_OFF_MM:g} mm tie-off",
+                               f"{name}: path {path:.1f} mm at the open pose + 2 x {TIE_OFF_MM:g} mm tie-off"
+                               + (f" ({finger} finger: {run.drum} drum)" if name == "flexor" else ""),
                                float(cut)))
-    return Assembly(printed=printed, vitamins=tuple(vit), hardware=hw, chosen=chosen)
+    return Assembly(printed=printed, vitamins=tuple(vit), hardware=hw, chosen=chosen, drive=drive)
 
 
 # --------------------------------------------------------------------------------------------

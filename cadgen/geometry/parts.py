@@ -643,6 +643,18 @@ def palm_flexor_limits(design: Design, geo: Geometry) -> tuple[float, float]:
     return lo, hi
 
 
+def palm_flexor_foot(design: Design, geo: Geometry) -> tuple[float, float, float]:
+    """Where the right finger's flexor line leaves the palm's bottom face (palm frame, mm): its
+    channel's axis (tangent to t0's exit post, along model.flexor_entry) at the bottom face."""
+    d = design.dimensions
+    ex0 = flexor_exits(design, geo)["t0"]
+    p0, g0 = line_of(ex0)
+    p0 = p0 + post_shift(ex0, ex0.channel_dir, design.fabrication.channel_clearance_mm)
+    bottom = -d.palm_thickness_mm / 2 - PALM_BASE_DEPTH_MM
+    x_bottom = float(p0[0] - (p0[1] - bottom) * g0[0] / max(g0[1], 1e-6))
+    return x_bottom, bottom, geo.lay.z_flexor
+
+
 def palm_flexor_run(design: Design, geo: Geometry) -> tuple[float, float]:
     """(lowest, highest) x (palm frame, mm) of the palm's flexor channel axis between the bottom
     face and where it meets t0's exit post (it travels along model.flexor_entry, tangent to the

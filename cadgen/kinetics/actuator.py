@@ -13,6 +13,14 @@ newton, p the springs and extensor, c = (L1 cos theta2 + L2/2, L2/2) the contact
 and lambda >= 0 the constraint's reaction: two equations for f and lambda at each fingertip pose.
 It is solved with the frictionless flexor (holding, tendon at rest) and with friction (the motor
 still pulling in, tendon sliding towards the motor), which needs more.
+
+Enveloping: the kinetic model closes the fingers round an object with the flexor pulled at
+``model.f_envel_n`` (its enveloping force level, tendon sliding towards the motor); the motor must
+reach that tension in both flexors at any pose of the stroke.
+
+The one requirement at the spool is the larger of the two: ``spool_force_n`` = max(2 x squeezing
+tendon force at the grip, 2 x f_envel), and ``governs`` says which one it is. The actuator
+selection, the spool, the BOM and the report all read this one record.
 """
 
 from __future__ import annotations
@@ -52,7 +60,8 @@ def actuator_requirements(design: Design, grip_force_n: float) -> dict:
     worst = {"holding": 0.0, "squeezing": 0.0}
     for k in fingertip:
         c = np.array([L1 * np.cos(theta2[k]) + 0.5 * L2, 0.5 * L2])
-        row = {"theta1_deg": float(np.degrees(theta1[k])), "theta2_deg": float(np.degrees(theta2[k]))}
+        row = {"theta1_deg": float(np.degrees(theta1[k])), "theta2_deg": float(np.degrees(theta2[k])),
+               "travel_mm": open_len - float(length[k])}
         for regime, t in opening.items():
             if regime == "holding":
                 a = np.array([t.free1[0, k], t.free2[0, k]])
@@ -72,6 +81,8 @@ def actuator_requirements(design: Design, grip_force_n: float) -> dict:
             if ok:
                 worst[regime] = max(worst[regime], float(f))
         per_pose.append(row)
+    grip_spool = 2 * worst["squeezing"]
+    envelop_spool = 2 * design.model.f_envel_n
     return {
         "grip_force_n": grip_force_n,
         "open_flexor_length_mm": open_len,
@@ -80,9 +91,38 @@ def actuator_requirements(design: Design, grip_force_n: float) -> dict:
         "travel_max_pose_deg": [float(np.degrees(theta1[shortest])), float(np.degrees(theta2[shortest]))],
         "tendon_force_holding_n": worst["holding"],
         "tendon_force_squeezing_n": worst["squeezing"],
-        "spool_force_n": 2 * worst["squeezing"],
+        "enveloping_tendon_force_n": design.model.f_envel_n,
+        "spool_force_grip_n": grip_spool,
+        "spool_force_enveloping_n": envelop_spool,
+        "spool_force_n": max(grip_spool, envelop_spool),
+        "governs": "grip" if grip_spool >= envelop_spool else "enveloping",
         "fingertip_poses": per_pose,
         "notes": ("per finger; both flexors on one spool: spool travel = travel_max_mm, spool force ="
-                  " 2 x tendon_force_squeezing_n; poses with no equilibrium (tendon or constraint"
-                  " pushing) are null and left out of the maximum"),
+                  " the larger of 2 x tendon_force_squeezing_n (the grip) and 2 x"
+                  " enveloping_tendon_force_n (model.f_envel_n); poses with no equilibrium (tendon or"
+                  " constraint pushing) are null and left out of the maximum"),
     }
+
+
+def holdable_grip_n(design: Design, spool_force_n: float, *, tol_n: float = 1e-3) -> float:
+    """The largest grip force per finger (N) whose squeezing spool force (2 x tendon force while
+    pulling in) stays within ``spool_force_n``; 0 when not even a vanishing grip does.
+
+    The squeezing force is affine in the grip at each fingertip pose and the requirement is their
+    maximum, so it rises with the grip: bisection on [0, 1000 N] (the grip field's upper limit).
+    """
+    def needs(grip: float) -> float:
+        return 2 * actuator_requirements(design, grip)["tendon_force_squeezing_n"]
+
+    lo, hi = 0.0, 1000.0
+    if needs(max(tol_n, 1e-6)) > spool_force_n:
+        return 0.0
+    if needs(hi) <= spool_force_n:
+        return hi
+    while hi - lo > tol_n:
+        mid = 0.5 * (lo + hi)
+        if mid > 0 and needs(mid) <= spool_force_n:
+            lo = mid
+        else:
+            hi = mid
+    return lo

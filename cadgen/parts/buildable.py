@@ -68,7 +68,7 @@ def tendon_warnings(tendon, act: dict) -> list[str]:
 def unbuildable_reasons(design: Design, chosen: ChosenParts) -> list[tuple[str, str]]:
     """(part, reason) for every placed part that cannot do its job (module docstring)."""
     out = spring_reasons(design, chosen)
-    act = actuator_requirements(design, design.fabrication.grip_force_n)
+    act = chosen.actuator_requirement or actuator_requirements(design, design.fabrication.grip_force_n)
     for warning in tendon_warnings(chosen.tendon, act):
         out.append((f"tendon {chosen.tendon.part_id}", "NOT BUILDABLE: " + warning.split(": ", 1)[1]))
     return out

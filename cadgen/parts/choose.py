@@ -11,6 +11,8 @@ from __future__ import annotations
 import dataclasses
 
 from ..catalog import load
+from ..catalog.actuator_select import ActuatorChoice, select_actuator
+from ..catalog.actuators import actuators, unknown_id_message
 from ..catalog.select import (ChosenParts, Selection, admissible_deflection_rad, select_extension_spring,
                               select_tendon_line, select_torsion_spring)
 from ..design import Design
@@ -82,12 +84,13 @@ def chosen_parts(design: Design, *, strict: bool = False) -> ChosenParts:
                                       extensor_travel_mm(design), max_od, max_len)
         selections["extensor_spring"] = sel
         extensor = sel.part
+    requirement = actuator_requirements(design, fab.grip_force_n)
     if parts.tendon_line:
         tendon = _by_id(design, "parts.tendon_line", load.tendon_line, parts.tendon_line)
     else:
         # The line carries the largest of the enveloping force and the squeezing tension the
         # actuator needs for the design's grip force.
-        squeeze = actuator_requirements(design, fab.grip_force_n)["tendon_force_squeezing_n"] or 0.0
+        squeeze = requirement["tendon_force_squeezing_n"] or 0.0
         need = max(design.model.f_envel_n, design.model.f_close_n, squeeze)
         try:
             tendon = select_tendon_line(fab.tendon_diameter_mm, need)
@@ -100,5 +103,34 @@ def chosen_parts(design: Design, *, strict: bool = False) -> ChosenParts:
             if not fits:
                 raise
             tendon = max(fits, key=lambda t: (t.rated_load_n, t.part_id))
+    choice, refusal = choose_actuator(design, requirement)
     return ChosenParts(bearing=bearing, pin=pin, proximal_spring=proximal, distal_spring=distal,
-                       extensor_spring=extensor, tendon=tendon, selections=selections)
+                       extensor_spring=extensor, tendon=tendon, selections=selections,
+                       actuator_requirement=requirement, actuator=choice, actuator_refusal=refusal)
+
+
+def spool_radius_floor_mm(design: Design) -> float:
+    """Smallest spool radius (line centre) allowed: the template's lower bound, and no less than
+    the line's minimum bend radius on the drum core (core = radius - line diameter / 2)."""
+    fab = design.fabrication
+    return max(design.actuator.spool_radius_min_mm, fab.min_bend_radius_mm + fab.tendon_diameter_mm / 2)
+
+
+def choose_actuator(design: Design, requirement: dict) -> tuple[ActuatorChoice | None, str | None]:
+    """The actuator for the design's one requirement (spool force and travel), or (None, the
+    one-line reason nothing fits). An unknown ``actuator.part`` id is a template error: raised,
+    naming the nearest ids and listing the valid ones."""
+    a, fab = design.actuator, design.fabrication
+    if a.part != "auto" and a.part not in {row.part_id for row in actuators()}:
+        raise CadgenError(f"{design.source}: actuator.part = {a.part!r}: {unknown_id_message(a.part, actuators())}")
+    try:
+        choice = select_actuator(spool_force_n=requirement["spool_force_n"], travel_mm=requirement["travel_max_mm"],
+                                 spool_radius_min_mm=spool_radius_floor_mm(design),
+                                 spool_radius_max_mm=a.spool_radius_max_mm, safety_factor=a.safety_factor,
+                                 part=a.part, line_diameter_mm=fab.tendon_diameter_mm,
+                                 clearance_mm=fab.running_clearance_mm)
+    except CadgenError as exc:
+        return None, (f"{exc} (spool force {requirement['spool_force_n']:.1f} N = {requirement['governs']}"
+                      f" requirement at fabrication.grip_force_n = {fab.grip_force_n:g} N,"
+                      f" model.f_envel_n = {design.model.f_envel_n:g} N)")
+    return choice, None
