@@ -313,8 +313,9 @@ def _place(solid: Manifold, x: float, y: float, angle_rad: float) -> Manifold:
 
 
 def placed(design: Design, assembly: Assembly, theta1: float, theta2: float,
-           with_hardware: bool = True) -> list[tuple[str, Manifold]]:
-    """(name, solid) of every part of both fingers at (theta1, theta2) in the palm frame."""
+           with_hardware: bool = True, with_drive: bool = False) -> list[tuple[str, Manifold]]:
+    """(name, solid) of every part of both fingers at (theta1, theta2) in the palm frame; with
+    ``with_drive`` also the motor bracket, the spool and the actuator's case under the palm."""
     parts = {p.name: p.solid for p in assembly.printed}
     d = design.dimensions
     j1x = d.palm_length_mm / 2
@@ -329,6 +330,12 @@ def placed(design: Design, assembly: Assembly, theta1: float, theta2: float,
     out = [("palm", parts["palm"])]
     out += [(f"right_{n}", s) for n, s in right]
     out += [(f"left_{n}", s.rotate((0.0, 180.0, 0.0))) for n, s in right]
+    if with_drive and assembly.drive is not None:
+        drv = assembly.drive
+        act = drv.parts.choice.actuator
+        (x0, x1), (y0, y1), (z0, z1) = act.body_box_mm()
+        case = f.prism(f.rect(x0, x1, y0, y1), z0, z1) + f.zcyl(0.0, 0.0, act.horn_od_mm / 2, 0.0, act.horn_protrusion_mm)
+        out += [("motor_bracket", drv.bracket), ("spool", drv.spool_placed()), ("actuator", drv.in_palm(case))]
     return out
 
 

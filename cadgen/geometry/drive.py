@@ -250,7 +250,7 @@ def palm_side(layout: DriveLayout, *, plate_mm: float) -> tuple[Manifold, Manifo
         b0 = np.array(run.bend_start)
         solids.append(f.rod(top, b0 + u * 0.01, L.lug_radius_mm))
         solids.append(_chain([*pts[1:], end], L.lug_radius_mm, capsules=True))
-        cuts.append(_chain([top, b0, *pts[1:], end + h * 1.0], L.channel_r_mm, capsules=True))
+        cuts.append(_chain([top, b0, *pts[1:], end + h * (L.lug_radius_mm + 1.0)], L.channel_r_mm, capsules=True))
     solid = Manifold.batch_boolean(solids, OpType.Add)
     # nothing of the bracket above the palm's bottom face
     big = 1000.0

@@ -26,6 +26,7 @@ from .asbuilt import as_built, check_arms
 from .assembly import Assembly, closed_pose, placed
 from .assembly_check import (check_fingers, check_insertions, check_legs, check_nut_and_heads, check_shoulders,
                              check_tendons, insertions, measured_fits)
+from .drive_check import check_drive
 from .channels import check_channel_walls, check_exit_posts, check_palm_flexor_layout
 from .exploded import render_exploded_finger, render_joint
 from .filecheck import check_written, clean
@@ -62,7 +63,8 @@ def gate(design: Design, assembly: Assembly) -> dict:
 def assembly_check(design: Design, assembly: Assembly, solids: dict, meshes: dict) -> dict:
     """The gate's assembly check (:mod:`cadgen.geometry.assembly_check`): insertion paths, legs
     seated at the assembled angle, shoulders, nut on its axis, head flush, left vs right finger
-    over the reachable range; and the fits measured on the meshes."""
+    over the reachable range; the drive under the palm (motor path, spool on the horn, case holes,
+    flexor run-out to the drum); and the fits measured on the meshes."""
     hw = assembly.hardware
     paths = insertions(design, hw, solids)
     sweep = check_insertions(paths)
@@ -71,7 +73,8 @@ def assembly_check(design: Design, assembly: Assembly, solids: dict, meshes: dic
     screws = check_nut_and_heads(design, hw, meshes)
     tendons = check_tendons(design, hw, meshes)
     fingers = check_fingers(design, assembly)
-    return {"insertions": [p.to_json() for p in paths], "max_insertion_overlap_mm3": round(sweep, 6),
+    drive = check_drive(design, assembly.drive, solids["palm"])
+    return {"drive": drive, "insertions": [p.to_json() for p in paths], "max_insertion_overlap_mm3": round(sweep, 6),
             "legs": legs, **screws, "tendon_channels_threaded": tendons, "fingers": fingers, "fits": measured_fits(design, hw, solids)}
 
 
@@ -227,14 +230,14 @@ def write_build_files(design: Design, assembly: Assembly, folder: Path, summary:
     plate = [(n, clean(s)) for n, s in plate_objects(flat, {p.name: p.quantity for p in assembly.printed})]
     atomic.write_bytes(tmp / "plate.3mf", threemf_bytes(plate))
     th_open, th_closed = open_pose(design.model), closed_pose(design)
-    at_open = placed(design, assembly, *th_open)
+    at_open = placed(design, assembly, *th_open, with_drive=True)
     atomic.write_bytes(tmp / "assembly.stl", stl_bytes([mesh_arrays(clean(s)) for _, s in at_open]))
     files = ["stl/" + f"{n}.stl" for n in flat] + ["plate.3mf", "assembly.stl"]
     # Read every printable file back: what a user gets must pass, not only the solids.
     checked = check_written(tmp, [f for f in files if f.endswith(".stl")], "plate.3mf",
                             one_body={"assembly.stl": False})
     for label, pose in (("open", th_open), ("closed", th_closed)):
-        atomic.write_bytes(tmp / f"assembly_{label}.glb", assembly_glb(placed(design, assembly, *pose)))
+        atomic.write_bytes(tmp / f"assembly_{label}.glb", assembly_glb(placed(design, assembly, *pose, with_drive=True)))
         files.append(f"assembly_{label}.glb")
     if renders:
         (tmp / "render").mkdir()
@@ -247,7 +250,7 @@ def write_build_files(design: Design, assembly: Assembly, folder: Path, summary:
             render_joint(design, assembly, joint, tmp / "render" / f"joint_{joint}.png")
             files.append(f"render/joint_{joint}.png")
         for label, pose in (("open", th_open), ("closed", th_closed)):
-            render_assembly(placed(design, assembly, *pose), f"{design.name}: {label} pose"
+            render_assembly(placed(design, assembly, *pose, with_drive=True), f"{design.name}: {label} pose"
                             f" (theta1 = {math.degrees(pose[0]):.0f} deg, theta2 = {math.degrees(pose[1]):.0f} deg)",
                             tmp / "render" / f"assembly_{label}.png")
             files.append(f"render/assembly_{label}.png")
