@@ -14,6 +14,7 @@ import math
 
 from ..catalog import load
 from ..catalog.actuators import actuator, as_dict
+from ..kinetics.actuator import holdable_grip_n
 from ..catalog.prices import PriceList
 from ..design import Design
 from ..errors import CadgenError
@@ -204,6 +205,36 @@ def bom_document(design: Design, assembly: Assembly, *, prices: PriceList | None
         "actuator": {k: (_r(v, 2) if isinstance(v, float) else
                          [_r(x, 2) for x in v] if isinstance(v, list) else v) for k, v in act.items()},
         "actuator_choice": _json_floats(chosen.actuator.to_dict()) if chosen.actuator is not None else None,
+        "actuator_operating_point": _operating_point(design, chosen),
+    }
+
+
+def _operating_point(design: Design, chosen) -> dict | None:
+    """The chosen motor against the one requirement over the stroke: per fingertip pose the
+    spool travel and the torque the grip needs (with and without the safety factor), the
+    enveloping torque, the grip per finger the motor holds at rated torque / safety factor and at
+    stall, and the least time to close at the no-load speed."""
+    c = chosen.actuator
+    if c is None:
+        return None
+    req = chosen.actuator_requirement
+    r, sf = c.spool_radius_mm, c.safety_factor
+    stroke = [{"travel_mm": _r(p["travel_mm"], 3), "theta1_deg": _r(p["theta1_deg"], 3),
+               "load_torque_nmm": None if p["squeezing_tendon_n"] is None else _r(2 * p["squeezing_tendon_n"] * r, 2)}
+              for p in req["fingertip_poses"]]
+    return {
+        "part_id": c.actuator.part_id, "spool_radius_mm": r, "safety_factor": sf,
+        "rated_torque_nmm": c.rated_torque_nmm, "stall_torque_nmm": c.stall_torque_nmm,
+        "torque_needed_nmm": _r(c.torque_needed_nmm, 2), "load_torque_max_nmm": _r(c.load_torque_max_nmm, 2),
+        "enveloping_load_torque_nmm": _r(req["spool_force_enveloping_n"] * r, 2),
+        "governs": req["governs"],
+        "rotation_needed_deg": _r(c.rotation_needed_deg, 2),
+        "rotation_with_margin_deg": _r(c.rotation_with_margin_deg, 2),
+        "rotation_range_deg": c.actuator.rotation_range_deg, "multi_turn": c.actuator.multi_turn,
+        "close_time_s": _r(c.close_time_s, 3), "no_load_speed_rpm": c.actuator.no_load_speed_rpm,
+        "grip_at_rated_n": _r(holdable_grip_n(design, c.rated_torque_nmm / (sf * r)), 2),
+        "grip_at_stall_n": _r(holdable_grip_n(design, c.stall_torque_nmm / r), 2),
+        "stroke": stroke,
     }
 
 

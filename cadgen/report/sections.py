@@ -291,17 +291,6 @@ def design_blocks(ctx) -> list[Block]:
     return blocks
 
 
-def actuator_blocks(ctx) -> list[Block]:
-    act = ctx.results["bom"].document.get("actuator")
-    if not act:
-        return []
-    return [Block("h2", "Actuator"),
-            Block("p", (f"The flexor travels {fmt(act.get('travel_max_mm'))} mm from open to closed; squeezing "
-                        f"{fmt(act.get('grip_force_n'))} N per finger needs {fmt(act.get('tendon_force_squeezing_n'))} N "
-                        f"per tendon while pulling in ({fmt(act.get('tendon_force_holding_n'))} N to hold), "
-                        f"{fmt(act.get('spool_force_n'))} N on one spool driving both fingers."))]
-
-
 # ---- building it -------------------------------------------------------------------------------
 
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from .. import atomic
 from . import sections as s
+from .actuator import PLOT as ACTUATOR_PLOT, actuator_section
 from .asbuilt import asbuilt_section, printing_section
 from .assembly_steps import joint_assembly_blocks
 from .blocks import Block, images, render_html, render_markdown
@@ -31,7 +32,7 @@ SECTIONS = (
     ("design", s.design_blocks),
     # as-built moment arms against the model belong here, after the design
     ("asbuilt", asbuilt_section),  # the flexor's arms through the built parts, S and margins with them
-    ("actuator", s.actuator_blocks),  # the actuator's operating point extends this section
+    ("actuator", actuator_section),  # requirement, chosen motor, operating point plot
     ("parts", s.parts_blocks),  # print orientation and slicer figures extend this section
     ("printing", printing_section),  # print orientation per part, slicer estimates
     ("bom", s.bom_blocks),
@@ -62,6 +63,8 @@ def write_report(ctx) -> list[str]:
         files += write_viewer(ctx.out, glbs, s.pose_labels(ctx))
 
     blocks = report_blocks(ctx)
+    if (ctx.out / ACTUATOR_PLOT).is_file():
+        files.append(ACTUATOR_PLOT)
     missing = [src for src in images(blocks) if not (ctx.out / src).is_file()]
     if missing:
         raise RuntimeError(f"report references missing files: {missing}")

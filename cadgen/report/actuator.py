@@ -1,0 +1,85 @@
+"""The report's actuator section: the one requirement, the motor chosen for it and its operating
+point over the stroke (a plot of torque against spool travel), the time to close and the grip
+the motor can hold. Everything is read from the BOM stage's document (``actuator``,
+``actuator_choice``, ``actuator_operating_point``), which carries the requirement computed once
+when the parts were chosen.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .. import figures
+from .blocks import Block, fmt
+
+PLOT = "img/actuator-operating-point.png"
+
+
+def plot_operating_point(op: dict, path: Path) -> None:
+    """Torque at the spool over the stroke: the grip's load at each fingertip pose (and times the
+    safety factor), the enveloping load, and the motor's rated and stall torque."""
+    plt = figures.pyplot()
+    fig, ax = plt.subplots(figsize=(6.4, 3.8))
+    pts = [(p["travel_mm"], p["load_torque_nmm"]) for p in op["stroke"] if p["load_torque_nmm"] is not None]
+    travel_max = max([p["travel_mm"] for p in op["stroke"]] + [1.0])
+    sf = op["safety_factor"]
+    if pts:
+        x, y = zip(*sorted(pts))
+        ax.plot(x, y, "o-", color="#2e6fba", label="grip: load torque at the fingertip poses")
+        ax.plot(x, [v * sf for v in y], "o--", color="#2e6fba", alpha=0.6, label=f"grip x safety factor {sf:g}")
+    env = op["enveloping_load_torque_nmm"]
+    ax.hlines([env, env * sf], 0.0, travel_max, colors="#8e44ad", linestyles=["-", "--"],
+              label=None)
+    ax.plot([], [], color="#8e44ad", label=f"enveloping (2 x f_envel), and x {sf:g}")
+    ax.axhline(op["rated_torque_nmm"], color="#27ae60", lw=1.8, label=f"{op['part_id']} rated (continuous)")
+    ax.axhline(op["stall_torque_nmm"], color="#c0392b", lw=1.8, label=f"{op['part_id']} stall")
+    ax.set_xlabel("spool travel from the open pose (mm of flexor)")
+    ax.set_ylabel("torque at the spool (N·mm)")
+    ax.set_xlim(0.0, travel_max * 1.05)
+    ax.set_ylim(0.0, op["stall_torque_nmm"] * 1.1)
+    ax.set_title(f"{op['part_id']} on a {op['spool_radius_mm']:g} mm spool")
+    ax.legend(fontsize=7, loc="center left")
+    fig.tight_layout()
+    figures.save_png(fig, path)
+
+
+def actuator_section(ctx) -> list[Block]:
+    """The section's blocks (and its plot, written into the output folder)."""
+    doc = ctx.results["bom"].document
+    act, choice, op = doc.get("actuator"), doc.get("actuator_choice"), doc.get("actuator_operating_point")
+    if not act:
+        return []
+    blocks = [Block("h2", "Actuator"),
+              Block("p", (f"The flexor travels {fmt(act.get('travel_max_mm'))} mm from open to closed; squeezing "
+                          f"{fmt(act.get('grip_force_n'))} N per finger (fabrication.grip_force_n) needs "
+                          f"{fmt(act.get('tendon_force_squeezing_n'))} N per tendon while pulling in "
+                          f"({fmt(act.get('tendon_force_holding_n'))} N to hold); enveloping needs "
+                          f"{fmt(act.get('enveloping_tendon_force_n'))} N per tendon (model.f_envel_n). One spool "
+                          f"drives both flexors, so it must pull {fmt(act.get('spool_force_n'))} N: the "
+                          f"{act.get('governs')} requirement governs."))]
+    if not (choice and op):
+        return blocks
+    (ctx.out / "img").mkdir(exist_ok=True)
+    plot_operating_point(op, ctx.out / PLOT)
+    rot = (f"{fmt(op['rotation_needed_deg'])}° of spool rotation ({fmt(op['rotation_with_margin_deg'])}° with the"
+           f" margin) of its {fmt(op['rotation_range_deg'])}° range"
+           + (", which a multi-turn mode extends" if op["multi_turn"] else ""))
+    blocks += [
+        Block("p", (f"Chosen: **{op['part_id']}** ({choice['criterion']}: the "
+                    f"{'cheapest' if choice['criterion'] == 'price' else 'lightest'} row that passes) on a "
+                    f"{fmt(op['spool_radius_mm'])} mm spool: it needs {fmt(op['torque_needed_nmm'])} N·mm "
+                    f"({fmt(op['safety_factor'])} x {fmt(op['load_torque_max_nmm'])} N·mm) of its "
+                    f"{fmt(op['rated_torque_nmm'])} N·mm rated torque (stall {fmt(op['stall_torque_nmm'])} N·mm), "
+                    f"and {rot}.")),
+        Block("table", (["figure", "value"], [
+            ["time to close at the no-load speed", f"{fmt(op['close_time_s'])} s at {fmt(op['no_load_speed_rpm'])} rev/min (a lower bound)"],
+            ["grip per finger held at rated torque / safety factor", f"{fmt(op['grip_at_rated_n'])} N"],
+            ["grip per finger held at stall torque", f"{fmt(op['grip_at_stall_n'])} N"],
+            ["grip per finger asked for", f"{fmt(act.get('grip_force_n'))} N"],
+        ])),
+        Block("img", (PLOT, "Torque at the spool over the stroke against the chosen motor's rated and stall torque")),
+    ]
+    rejected = choice.get("rejected") or []
+    if rejected:
+        blocks.append(Block("ul", [f"{r['part_id']}: {r['reason']}" for r in rejected]))
+    return blocks
