@@ -73,9 +73,9 @@ def test_unknown_vitamin_is_refused():
 
 def test_written_files_agree_and_are_deterministic(tmp_path):
     design = load_design(VELO)
-    doc = bom_document(design, _toy_assembly(design), grip_force_n=10.0)
+    doc = bom_document(design, _toy_assembly(design))
     write_bom(doc, tmp_path / "a")
-    write_bom(bom_document(design, _toy_assembly(design), grip_force_n=10.0), tmp_path / "b")
+    write_bom(bom_document(design, _toy_assembly(design)), tmp_path / "b")
     for name in ("bom.json", "bom.csv", "bom.md"):
         assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes()
     rows = list(csv.DictReader((tmp_path / "a" / "bom.csv").open()))
@@ -122,7 +122,7 @@ def test_actuator_force_balances_the_grip():
 
 def test_velo_paper_bom_matches_the_reviewed_file(tmp_path):
     design = load_design(VELO)
-    doc = bom_document(design, assemble(design), grip_force_n=10.0)
+    doc = bom_document(design, assemble(design))
     write_bom(doc, tmp_path)
     got = json.loads((tmp_path / "bom.json").read_text())
     assert got == json.loads(EXPECTED.read_text())
@@ -139,7 +139,7 @@ def _prices(tmp_path, text: str) -> Path:
 
 def test_no_known_price_is_said_and_not_summed_to_zero(tmp_path):
     design = load_design(VELO)
-    doc = bom_document(design, _toy_assembly(design), grip_force_n=10.0)
+    doc = bom_document(design, _toy_assembly(design))
     t = doc["totals"]
     assert t["known_cost_usd"] is None and t["priced_lines"] == 0 and t["lines_without_price"] == 3
     write_bom(doc, tmp_path)
@@ -151,7 +151,7 @@ def test_a_user_price_file_is_summed_per_unit_and_per_metre(tmp_path):
     design = load_design(VELO)
     prices = load_prices(_prices(tmp_path, "part_id,price_usd,per,source\nMR63,1.25,each,shop A\n"
                                            "UHMWPE-PE1.5,0.20,m,100 m spool\n"))
-    doc = bom_document(design, _toy_assembly(design), grip_force_n=10.0, prices=prices)
+    doc = bom_document(design, _toy_assembly(design), prices=prices)
     by_id = {ln["part_id"]: ln for ln in doc["lines"]}
     assert by_id["MR63"]["unit_cost_usd"] == 1.25 and by_id["MR63"]["total_cost_usd"] == 5.0  # 4 bearings
     assert by_id["MR63"]["price_source"] == "prices.csv: shop A"
@@ -183,7 +183,7 @@ def test_a_tendon_priced_per_piece_is_refused(tmp_path):
     design = load_design(VELO)
     prices = load_prices(_prices(tmp_path, "part_id,price_usd\nUHMWPE-PE1.5,3\n"))
     with pytest.raises(CadgenError, match="a tendon needs per = m"):
-        bom_document(design, _toy_assembly(design), grip_force_n=10.0, prices=prices)
+        bom_document(design, _toy_assembly(design), prices=prices)
 
 
 def test_cli_bom_takes_a_price_file_and_refuses_a_missing_one(tmp_path):

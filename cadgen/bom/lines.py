@@ -197,7 +197,8 @@ def bom_document(design: Design, assembly: Assembly, *, prices: PriceList | None
         },
         "warnings": [f"{field}: {sel.warning}" for field, sel in chosen.selections.items()
                      if sel is not None and sel.warning] + tendon_warnings(chosen.tendon, act)
-                    + [f"{part}: {why}" for part, why in spring_reasons(design, chosen)],
+                    + [f"{part}: {why}" for part, why in spring_reasons(design, chosen)]
+                    + _stall_warning(chosen),
         "tendon_check": {
             "line": chosen.tendon.part_id, "rated_load_n": chosen.tendon.rated_load_n,
             "squeezing_tendon_force_n": _r(act["tendon_force_squeezing_n"], 2),
@@ -207,6 +208,21 @@ def bom_document(design: Design, assembly: Assembly, *, prices: PriceList | None
         "actuator_choice": _json_floats(chosen.actuator.to_dict()) if chosen.actuator is not None else None,
         "actuator_operating_point": _operating_point(design, chosen),
     }
+
+
+def _stall_warning(chosen) -> list[str]:
+    """A warning when the chosen motor at stall pulls each flexor harder than the line's rating:
+    the line is sized for the working forces, a stalled motor can break it."""
+    c = chosen.actuator
+    if c is None:
+        return []
+    per_line = c.stall_torque_nmm / c.spool_radius_mm / 2
+    if per_line <= chosen.tendon.rated_load_n:
+        return []
+    return [f"actuator: {c.actuator.part_id} at stall pulls {per_line:.4g} N on each flexor (stall"
+            f" {c.stall_torque_nmm:g} N·mm on a {c.spool_radius_mm:g} mm spool), above the {chosen.tendon.part_id}"
+            f" line's {chosen.tendon.rated_load_n:.4g} N rating: limit the motor's torque (e.g. its PWM or"
+            f" current limit) to the working point or choose a stronger parts.tendon_line"]
 
 
 def _operating_point(design: Design, chosen) -> dict | None:
