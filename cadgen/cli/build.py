@@ -40,6 +40,10 @@ def command(template: str, out_dir: str, no_render: bool, allow_unbuildable: boo
                    f" {pr['bed_contact_mm2']:.0f} mm2, overhang > 45 deg {pr['overhang_mm2']:.0f} mm2,"
                    f" supports {'needed' if pr['supports_needed'] else 'not needed'}")
     click.echo(f"largest neighbour overlap over the joint ranges: {summary['max_neighbour_overlap_mm3']:.3g} mm3")
+    c = assembly.chosen.actuator
+    click.echo(f"actuator {c.actuator.part_id}: needs {c.torque_needed_nmm:.0f} of {c.rated_torque_nmm:.0f} N·mm rated"
+               f" ({c.safety_factor:g} x {c.spool_force_max_n:.1f} N x {c.spool_radius_mm:g} mm spool), spool turns"
+               f" {c.rotation_needed_deg:.0f} of {c.actuator.rotation_range_deg:g} deg; closes in >= {c.close_time_s:.2f} s")
     t = summary["tendon"]
     click.echo(f"as-built flexor arms vs the model (both pose sets): worst {t['max_error_mm']['J1']:.3f} mm at J1,"
                f" {t['max_error_mm']['J2']:.3f} mm at J2 (limit {t['limit_mm']:g}); S {t['S']['model']:.4g} model,"
