@@ -45,7 +45,8 @@ def test_every_template_builds_with_catalog_parts_and_passes_the_gate(template):
     asm = assemble(design)
     summary = gate(design, asm)
     assert summary["max_neighbour_overlap_mm3"] < 1.0
-    assert {p.name: p.quantity for p in asm.printed} == {"palm": 1, "proximal_link": 2, "distal_link": 2}
+    assert {p.name: p.quantity for p in asm.printed} == {"palm": 1, "proximal_link": 2, "distal_link": 2,
+                                                         "spool": 1, "motor_bracket": 1}
 
 
 def test_bearing_model_volume_is_the_annulus_prism(velo):
@@ -62,9 +63,10 @@ def test_vitamins_per_joint_and_finger(velo):
     for v in asm.vitamins:
         count[v.kind] = count.get(v.kind, 0) + v.quantity
     # 2 fingers x 2 joints; one extensor spring, tensioning screw + nut, anchor screw per finger;
-    # 2 mounting screws; 3 tendons and 2 pads per finger
-    assert count == {"bearing": 4, "pin": 4, "torsion_spring": 4, "extension_spring": 2, "screw": 6,
-                     "nut": 2, "pad": 4, "tendon": 6}
+    # 2 bracket-to-palm screws; 3 tendons and 2 pads per finger; the motor with 4 horn, 4 case
+    # and 4 robot-flange screws
+    assert count == {"bearing": 4, "pin": 4, "torsion_spring": 4, "extension_spring": 2, "screw": 6 + 12,
+                     "nut": 2, "pad": 4, "tendon": 6, "actuator": 1}
     pin = next(v for v in asm.vitamins if v.kind == "pin")
     # press depth >= max(d, 2 d - bearing width) = 3.5, then spring room 11.5, running gap 0.3,
     # the plug's 1.2 mm wall and the 2.5 mm bearing: 19.0 mm, so the 20 mm pin (press depth 4.5)
@@ -98,8 +100,20 @@ def test_constraint_and_flexor_lengths_by_hand(velo):
     chord = sum(np.linalg.norm(b - a) for a, b in ((p0, p1), (p1, p2), (p2, p3)))
     kinetic = paths["flexor"] - 60.0 - 54.5
     assert chord - 1e-9 <= kinetic <= chord + 2.0
+    # the cut flexor replaces the 60 mm stand-in lead by each finger's built run-out to its drum
+    # and the turns kept on the drum; the other tendons are cut to their path + 2 x 30 mm
     tendons = [v for v in asm.vitamins if v.kind == "tendon"]
-    assert {round(v.length_mm - 60.0, 1) for v in tendons} == {round(p, 1) for p in paths.values()}
+    sp = asm.drive.parts.spool_layout
+    on_drum = sp.turns_per_drum * 2 * math.pi * sp.line_radius_mm
+    flexors = sorted(v.length_mm for v in tendons if v.note.startswith("flexor"))
+    built = sorted(round(paths["flexor"] - 60.0 + run.length_mm() + on_drum + 60.0, 1)
+                   for run in asm.drive.layout.runouts)
+    assert flexors == built
+    others = {round(v.length_mm - 60.0, 1) for v in tendons if not v.note.startswith("flexor")}
+    assert others == {round(paths["extensor"], 1), round(paths["constraint"], 1)}
+    for run in asm.drive.layout.runouts:  # straight run + quarter bend + straight run, at least the chord
+        pts = run.path_points()
+        assert run.length_mm() >= np.linalg.norm(pts[-1] - pts[0]) - 1e-9
 
 
 def test_exits_open_round_their_posts_and_posts_solid_in_real_parts(velo):
@@ -169,13 +183,15 @@ def test_build_writes_every_file_and_rebuilds_byte_identical(tmp_path):
     write_build(design, assemble(design), tmp_path / "b", renders=False)
     files = sorted(p.relative_to(tmp_path / "a") for p in (tmp_path / "a").rglob("*") if p.is_file())
     assert [str(p) for p in files] == ["assembly.stl", "assembly_closed.glb", "assembly_open.glb", "build.json",
-                                       "cadgen-manifest.json", "plate.3mf", "stl/distal_link.stl", "stl/palm.stl",
-                                       "stl/proximal_link.stl"]
+                                       "cadgen-manifest.json", "plate.3mf", "stl/distal_link.stl",
+                                       "stl/motor_bracket.stl", "stl/palm.stl", "stl/proximal_link.stl",
+                                       "stl/spool.stl"]
     for rel in files:
         assert (tmp_path / "a" / rel).read_bytes() == (tmp_path / "b" / rel).read_bytes(), rel
     with zipfile.ZipFile(io.BytesIO((tmp_path / "a" / "plate.3mf").read_bytes())) as z:
         model = z.read("3D/3dmodel.model").decode()
-    assert model.count("<object ") == 5 and model.count("<item ") == 5
+    # palm, 2 proximal and 2 distal links, the spool and the motor bracket
+    assert model.count("<object ") == 7 and model.count("<item ") == 7
     xs = [float(t.split('"')[1]) for t in model.split('<vertex x=')[1:]]
     assert 0.0 <= min(xs) and max(xs) <= BED_MM
     assert not list(tmp_path.glob(".*"))  # no temporary folders left behind

@@ -188,12 +188,24 @@ def test_summary_coverage_bom_and_actuator_figures(first_run):
         assert int(n) == totals["lines_without_price"]
         assert "$0" not in md and "0.00 USD" not in md
     act = doc["bom"]["actuator"]
-    travel, grip, squeeze, hold, spool = _one(
-        r"flexor travels ([\d.]+) mm .*?squeezing ([\d.]+) N per finger needs ([\d.]+) N per tendon while "
-        r"pulling in \(([\d.]+) N to hold\), ([\d.]+) N on one spool", md)
+    travel, grip, squeeze, hold, envel, spool, governs = _one(
+        r"flexor travels ([\d.]+) mm .*?squeezing ([\d.]+) N per finger \(fabrication.grip_force_n\) needs"
+        r" ([\d.]+) N per tendon while pulling in \(([\d.]+) N to hold\); enveloping needs ([\d.]+) N per tendon"
+        r" \(model.f_envel_n\)\. One spool drives both flexors, so it must pull ([\d.]+) N: the (\w+) requirement", md)
     for printed, key in ((travel, "travel_max_mm"), (grip, "grip_force_n"), (squeeze, "tendon_force_squeezing_n"),
-                         (hold, "tendon_force_holding_n"), (spool, "spool_force_n")):
+                         (hold, "tendon_force_holding_n"), (envel, "enveloping_tendon_force_n"),
+                         (spool, "spool_force_n")):
         _sig(printed, float(act[key]))
+    assert governs == act["governs"]
+    op = doc["bom"]["actuator_operating_point"]
+    part, needed, rated = _one(r"Chosen: \*\*([\w-]+)\*\* .*? it needs ([\d.]+) N·mm .*? of its ([\d.]+) N·mm rated", md)
+    assert part == op["part_id"]
+    _sig(needed, op["torque_needed_nmm"])
+    _sig(rated, op["rated_torque_nmm"])
+    (t_close,) = _one(r"time to close at the no-load speed \| ([\d.]+) s", md)
+    _sig(t_close, op["close_time_s"])
+    (g_rated,) = _one(r"grip per finger held at rated torque / safety factor \| ([\d.]+) N", md)
+    _sig(g_rated, op["grip_at_rated_n"])
 
 
 def test_simulation_table_matches_each_run(first_run):

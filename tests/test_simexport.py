@@ -102,7 +102,7 @@ def test_the_poses_cover_wrapped_and_straight_flexors():
         design = make()
         from cadgen.simexport.bodies import sim_gripper
 
-        sim = sim_gripper(design, assemble(design))
+        sim = sim_gripper(design, assemble(design, with_drive=False))
         rng = np.random.default_rng(0)
         theta = np.column_stack([rng.uniform(*sim.theta1_range, 20), rng.uniform(*sim.theta2_range, 20)])
         tq = _model_torques(design, theta)
@@ -161,7 +161,7 @@ def test_gripper_xml_has_the_parts_a_checker_looks_for(exported):
 
 def test_masses_are_the_solids_at_the_material_density(exported):
     design, _out, model = exported
-    parts = {p.name: p.solid for p in assemble(design).printed}
+    parts = {p.name: p.solid for p in assemble(design, with_drive=False).printed}
     rho = design.fabrication.density_g_per_cm3 * 1e-6  # kg/mm³
     for body, part in (("palm", "palm"), ("right_proximal", "proximal_link"), ("left_distal", "distal_link")):
         # The mass comes from the solid's mesh, whose vertices manifold3d hands out as float32

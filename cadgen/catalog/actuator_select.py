@@ -156,8 +156,7 @@ def select_actuator(*, spool_force_n, travel_mm: float, spool_radius_min_mm: flo
     if not passed:
         if part != "auto":
             raise CadgenError(f"actuator {part}: {rejected[0].reason}")
-        raise CadgenError("no actuator in the catalog fits: "
-                          + "; ".join(f"{r.part_id}: {r.reason}" for r in rejected))
+        raise CadgenError("no actuator in the catalog fits: " + _reasons_line(rejected))
     by_price = all(p["actuator"].price_usd is not None for p in passed)
     if by_price:
         passed.sort(key=lambda p: (p["actuator"].price_usd, p["actuator"].mass_g, p["actuator"].part_id))
@@ -173,11 +172,24 @@ def select_actuator(*, spool_force_n, travel_mm: float, spool_radius_min_mm: flo
                           spool_force_max_n=f_max, travel_mm=travel_mm, safety_factor=safety_factor, **best)
 
 
+#: The reason a row without the horn/case drawing fails starts with this.
+NO_GEOMETRY = "no horn or case hole pattern in the catalog"
+
+
+def _reasons_line(rejected: list[Rejection]) -> str:
+    """Every candidate's reason, the rows without a drawing named together (one short line)."""
+    parts = [f"{r.part_id}: {r.reason}" for r in rejected if not r.reason.startswith(NO_GEOMETRY)]
+    blank = [r.part_id for r in rejected if r.reason.startswith(NO_GEOMETRY)]
+    if blank:
+        parts.append(f"{', '.join(blank)}: {NO_GEOMETRY}")
+    return "; ".join(parts)
+
+
 def _evaluate(act: Actuator, *, f_max, travel_mm, r_lo, r_hi, safety_factor, line_diameter_mm,
               clearance_mm, require_geometry) -> dict | str:
     """The passing record of one candidate, or the reason it fails (one line)."""
     if require_geometry and not act.buildable:
-        return "no horn or case hole pattern in the catalog (" + ", ".join(act.missing_geometry()) + " blank)"
+        return f"{NO_GEOMETRY} (" + ", ".join(act.missing_geometry()) + " blank)"
     upper = r_hi
     limit = spool_radius_limit_mm(act, line_diameter_mm=line_diameter_mm, clearance_mm=clearance_mm)
     if require_geometry and limit is not None and limit < upper:

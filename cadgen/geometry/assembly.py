@@ -201,11 +201,14 @@ def _pad(length_mm: float, width_mm: float, what: str) -> load.Pad:
     return min(fits, key=lambda p: (p.width_mm * p.length_mm, p.part_id))
 
 
-def build_assembly(design: Design, chosen: ChosenParts) -> Assembly:
+def build_assembly(design: Design, chosen: ChosenParts, *, with_drive: bool = True) -> Assembly:
     """Build every printed part and declare every bought part of the two-finger gripper from the
-    parts chosen for it (:func:`cadgen.parts.chosen_parts`)."""
+    parts chosen for it (:func:`cadgen.parts.chosen_parts`); with ``with_drive`` also the motor,
+    its spool and bracket (StageError in one line when no motor was chosen)."""
     hw = hardware(design, chosen)
     pin = chosen.pin
+    if not with_drive:
+        return _fingers_only(design, chosen, hw)
     if chosen.actuator is None:
         raise StageError("build", f"actuator: {chosen.actuator_refusal}")
     drive = drive_for(design, geometry(design, hw), chosen.actuator, chosen.actuator_requirement["travel_max_mm"])
@@ -286,6 +289,16 @@ def build_assembly(design: Design, chosen: ChosenParts) -> Assembly:
                                + (f" ({finger} finger: {run.drum} drum)" if name == "flexor" else ""),
                                float(cut)))
     return Assembly(printed=printed, vitamins=tuple(vit), hardware=hw, chosen=chosen, drive=drive)
+
+
+def _fingers_only(design: Design, chosen: ChosenParts, hw: Hardware) -> Assembly:
+    """The palm and both fingers with their joint hardware, without the drive (no BOM lines)."""
+    printed = (
+        PrintedPart("palm", 1, palm(design, hw), "both proximal joints, flexor exits, extensor spring pockets"),
+        PrintedPart("proximal_link", 2, proximal_link(design, hw), "one per finger (identical prints)"),
+        PrintedPart("distal_link", 2, distal_link(design, hw), "one per finger (identical prints)"),
+    )
+    return Assembly(printed=printed, vitamins=(), hardware=hw, chosen=chosen, drive=None)
 
 
 # --------------------------------------------------------------------------------------------

@@ -101,8 +101,7 @@ def check_drive(design: Design, drive: Drive, palm: Manifold) -> dict:
             raise StageError("build", f"{run.finger} flexor run-out: bend radius {run.bend_radius_mm:g} mm is below"
                                       f" fabrication.min_bend_radius_mm = {fab.min_bend_radius_mm:g}")
         pts = run.path_points()
-        start = pts[0] - np.array(run.direction_in) * 0.0
-        rods = [f.capsule(a, b, probe_r) for a, b in zip([start, *pts[1:-1]], pts[1:]) if np.linalg.norm(b - a) > 1e-6]
+        rods = [f.capsule(a, b, probe_r) for a, b in zip(pts, pts[1:]) if np.linalg.norm(b - a) > 1e-6]
         line = Manifold.batch_boolean(rods, OpType.Add)
         v = (line ^ walls).volume()
         if v >= MAX_DRIVE_OVERLAP_MM3:

@@ -22,10 +22,11 @@ def knuckle_radius_mm(design: Design) -> float:
     return joint_layout(design, load.bearing(design.fabrication.bearing)).knuckle_r_mm
 
 
-def assemble(design: Design) -> Assembly:
+def assemble(design: Design, *, with_drive: bool = True) -> Assembly:
     """Choose the parts of ``design`` once and build its assembly from them (``assembly.chosen``
-    carries the choice on to the BOM)."""
-    return build_assembly(design, chosen_parts(design))
+    carries the choice on to the BOM); without ``with_drive`` only the fingers and the palm (what
+    a simulator needs: no motor, spool or bracket, and no refusal when no motor is strong enough)."""
+    return build_assembly(design, chosen_parts(design), with_drive=with_drive)
 
 
 def with_buildable_bounds(design: Design) -> Design:

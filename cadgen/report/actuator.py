@@ -81,5 +81,31 @@ def actuator_section(ctx) -> list[Block]:
     ]
     rejected = choice.get("rejected") or []
     if rejected:
+        blocks.append(Block("p", "The other catalog rows and why they were not chosen:"))
         blocks.append(Block("ul", [f"{r['part_id']}: {r['reason']}" for r in rejected]))
+    blocks += [Block("h3", "Fitting the motor"), Block("ol", _steps(doc, op["part_id"]))]
     return blocks
+
+
+def _screw(doc: dict, note: str) -> str:
+    for ln in doc["lines"]:
+        if ln["kind"] == "screw" and ln["note"].startswith(note):
+            return f"{ln['quantity']} x {ln['part_id']}"
+    return "—"
+
+
+def _steps(doc: dict, part_id: str) -> list[str]:
+    """The order the drive goes together in, naming the BOM's screw lines."""
+    palm = sum(ln["quantity"] for ln in doc["lines"] if ln["kind"] == "screw" and ln["note"].startswith("bracket to palm"))
+    pid = next((ln["part_id"] for ln in doc["lines"] if ln["kind"] == "screw" and ln["note"].startswith("bracket to palm")), "—")
+    return [
+        "Tension both extensors first: the bracket's top plate covers their tensioning screws.",
+        f"Slide the {part_id} into the motor_bracket from below, horn up, and screw it through the motor plate"
+        f" ({_screw(doc, 'motor to bracket')}).",
+        f"Screw the spool onto the horn from above ({_screw(doc, 'spool to horn')}).",
+        f"Screw the bracket to the palm: up through both pillars into the palm's tapped holes ({palm} x {pid}).",
+        "Thread each flexor from the palm's bottom face down through its lug; run it to its drum (right finger:"
+        " lower, left: upper), into the drum's radial bore and up the central bore; with the fingers open pull both"
+        " lines taut, take turns round the post and tie off.",
+        f"Mount the bracket's robot face on the robot flange ({_screw(doc, 'bracket to robot')}).",
+    ]

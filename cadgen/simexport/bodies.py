@@ -37,6 +37,8 @@ SIDE_SITE_GAP_MM = 1.0
 #: How far below the palm's bottom face the spool's tendon sites sit at rest (mm); the spool
 #: stands for the motor's drum, MOTOR_LEAD_MM of flexor below the palm, and slides along -y.
 SPOOL_DROP_MM = MOTOR_LEAD_MM
+#: The printed parts a simulator moves.
+SIM_PARTS = ("palm", "proximal_link", "distal_link")
 #: Slack left in each flexor at the open pose so that the unloaded fingers rest on their stops
 #: rather than on the cable (mm).
 FLEXOR_SLACK_MM = 1e-3
@@ -172,7 +174,8 @@ def sim_gripper(design: Design, assembly: Assembly) -> SimGripper:
     flexor_open = float(np.linalg.norm(exit_ - spool) + np.linalg.norm(t0 - exit_) + lengths[0])
     travel = float(lengths[0] - lengths.min())
 
-    meshes = {p.name: mesh_arrays(p.solid) for p in assembly.printed}
+    # the bodies a simulator moves (the motor, spool and bracket are not in the model)
+    meshes = {p.name: mesh_arrays(p.solid) for p in assembly.printed if p.name in SIM_PARTS}
     dens = design.fabrication.density_g_per_cm3
     return SimGripper(
         name=design.name,

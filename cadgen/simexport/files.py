@@ -21,7 +21,7 @@ SIM_FILES = ("gripper.xml", "gripper.urdf", *(f"{MESH_DIR}/{p}.stl" for p in ("p
 def write_sim_files(design: Design, folder: Path, *, assembly: Assembly | None = None) -> tuple[SimGripper, list[str]]:
     """Write SIM_FILES into ``folder`` (which must exist); returns the description and the files
     written (relative to ``folder``)."""
-    sim = sim_gripper(design, assembly or assemble(design))
+    sim = sim_gripper(design, assembly or assemble(design, with_drive=False))
     (folder / MESH_DIR).mkdir(exist_ok=True)
     for part, (v, f) in sim.meshes.items():
         (folder / MESH_DIR / f"{part}.stl").write_bytes(stl_bytes([(v, f)]))

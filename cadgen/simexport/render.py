@@ -101,7 +101,7 @@ def mujoco_renders(design: Design, xml: Path, out: Path, grasp: tuple[str, tuple
 
 def fallback_renders(design: Design, out: Path, grasp) -> list[str]:
     """Today's matplotlib renders (no GL): the assembly open and closed, and each part."""
-    assembly = assemble(design)
+    assembly = assemble(design, with_drive=False)
     files = []
     for label, pose in (("open", open_pose(design.model)), ("closed", closed_pose(design))):
         render_assembly(placed(design, assembly, *pose), f"{design.name}: {label} pose (theta1 = "
