@@ -29,7 +29,7 @@ LINE_PROBE_FRACTION = 0.8
 
 
 def _overlap(a: Manifold, b: Manifold, what: str) -> float:
-    v = (a ^ b).volume()
+    v = max((a ^ b).volume(), 0.0)  # round-off can give -0.0
     if v >= MAX_DRIVE_OVERLAP_MM3:
         raise StageError("build", f"{what}: intersect by {v:.3g} mm^3 (allowed < {MAX_DRIVE_OVERLAP_MM3:g} mm^3)")
     return v
@@ -69,6 +69,7 @@ def check_drive(design: Design, drive: Drive, palm: Manifold) -> dict:
                                                                   " and the motor_bracket"), 6)
     seated = case_solid(drive)
     _overlap(seated, palm, f"{act.part_id} case and the palm")
+    out["bracket_palm_overlap_mm3"] = round(_overlap(bracket, palm, "motor_bracket and the palm"), 6)
     # 2. the spool on the horn: its bolt circle and hole count are the horn's, the boss fits,
     # and it turns free of the bracket and the palm
     if abs(sp.horn_pcd_mm - act.horn_pcd_mm) > 1e-9 or sp.horn_holes != act.horn_holes:
@@ -103,7 +104,7 @@ def check_drive(design: Design, drive: Drive, palm: Manifold) -> dict:
         pts = run.path_points()
         rods = [f.capsule(a, b, probe_r) for a, b in zip(pts, pts[1:]) if np.linalg.norm(b - a) > 1e-6]
         line = Manifold.batch_boolean(rods, OpType.Add)
-        v = (line ^ walls).volume()
+        v = max((line ^ walls).volume(), 0.0)
         if v >= MAX_DRIVE_OVERLAP_MM3:
             raise StageError("build", f"{run.finger} flexor run-out: the line crosses a wall between the palm and its"
                                       f" drum ({v:.3g} mm^3 of a {2 * probe_r:g} mm probe)")
