@@ -83,6 +83,12 @@ def test_chosen_motor_meets_the_rule_in_the_bom(velo):
     assert op["close_time_s"] == pytest.approx(math.radians(op["rotation_needed_deg"]) / (57 * 2 * math.pi / 60),
                                                rel=1e-3)
     assert 0 < op["grip_at_rated_n"] < op["grip_at_stall_n"]
+    # the run-out's quarter bend is a capstan loss the requirement does not hold: said, with numbers
+    assert op["runout_bend_deg"] == pytest.approx(90.0)
+    assert op["runout_capstan_factor"] == pytest.approx(math.exp(design.model.mu * math.pi / 2), abs=1e-4)
+    assert op["torque_needed_with_runout_nmm"] == pytest.approx(op["torque_needed_nmm"] * op["runout_capstan_factor"],
+                                                                rel=1e-3)
+    assert any("bend to the spool" in w and "not in the requirement" in w for w in doc["warnings"])
 
 
 def test_runouts_reach_their_drums_tangentially_with_one_winding_sense(velo):

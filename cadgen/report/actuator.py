@@ -76,6 +76,9 @@ def actuator_section(ctx) -> list[Block]:
             ["grip per finger held at rated torque / safety factor", f"{fmt(op['grip_at_rated_n'])} N"],
             ["grip per finger held at stall torque", f"{fmt(op['grip_at_stall_n'])} N"],
             ["grip per finger asked for", f"{fmt(act.get('grip_force_n'))} N"],
+            ["run-out bend to the spool, capstan factor (not in the requirement)",
+             f"{fmt(op['runout_bend_deg'])}°, x {fmt(op['runout_capstan_factor'])}: "
+             f"{fmt(op['torque_needed_with_runout_nmm'])} N·mm needed with it"],
         ])),
         Block("img", (PLOT, "Torque at the spool over the stroke against the chosen motor's rated and stall torque")),
     ]
