@@ -13,7 +13,7 @@ import math
 import time
 from pathlib import Path
 
-from cadgen.kinetics.actuator import actuator_requirements
+from cadgen.kinetics.actuator import actuator_requirements, holdable_grip_n
 from cadgen.catalog.actuator_select import ROTATION_MARGIN
 from cadgen.catalog.actuators import actuators
 from cadgen.design import load_design
@@ -33,11 +33,9 @@ def main() -> None:
     a = design.actuator
     out = {"template": Path(args.template).name, "safety_factor": a.safety_factor,
            "spool_radius_min_mm": a.spool_radius_min_mm, "grips": []}
-    # spool force is affine in the grip (springs add a constant): two evaluations give the line
-    f0 = actuator_requirements(design, 1.0)["spool_force_n"]
-    f1 = actuator_requirements(design, 2.0)["spool_force_n"]
-    slope = f1 - f0
     travel = actuator_requirements(design, 1.0)["travel_max_mm"]
+    envelop = 2 * design.model.f_envel_n
+    out["spool_force_enveloping_n"] = envelop
     out["max_grip_n_at_rated"] = {}
     for row in actuators():
         # the radius selection would use on torque and rotation alone (spool room and missing
@@ -46,7 +44,8 @@ def main() -> None:
         if not row.multi_turn:
             r = max(r, travel * (1 + ROTATION_MARGIN) / math.radians(row.rotation_range_deg))
         force = row.rated_torque_used_nmm / (a.safety_factor * r)
-        out["max_grip_n_at_rated"][row.part_id] = round(1.0 + (force - f0) / slope, 2)
+        # below the enveloping requirement the motor cannot close round an object at all
+        out["max_grip_n_at_rated"][row.part_id] = round(holdable_grip_n(design, force), 2) if force >= envelop else 0.0
     for grip in (float(g) for g in args.grips.split(",")):
         req = actuator_requirements(design, grip)
         entry = {"grip_n": grip, "travel_mm": round(req["travel_max_mm"], 3),
@@ -71,7 +70,7 @@ def main() -> None:
                   f" {entry['geometry_s']:.2f} s")
         out["grips"].append(entry)
     print("largest grip per finger at 1.5x rated torque (torque and rotation only):",
-          ", ".join(f"{k} {v:g} N" if v > 0 else f"{k} none (not even the springs' pull at zero grip)"
+          ", ".join(f"{k} {v:g} N" if v > 0 else f"{k} none (below the enveloping force or the springs' pull)"
                     for k, v in out["max_grip_n_at_rated"].items()))
     print(json.dumps(out))
 
