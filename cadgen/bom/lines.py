@@ -13,11 +13,12 @@ from __future__ import annotations
 import math
 
 from ..catalog import load
+from ..catalog.actuators import actuator, as_dict
+from ..kinetics.actuator import holdable_grip_n
 from ..catalog.prices import PriceList
 from ..design import Design
 from ..errors import CadgenError
 from ..geometry.assembly import Assembly
-from ..kinetics.actuator import actuator_requirements
 from ..kinetics.travel import joint_travel_rad
 from ..parts.buildable import spring_reasons, tendon_warnings
 
@@ -31,6 +32,7 @@ _CATALOG = {
     "nut": (load.nut, "nuts.csv"),
     "tendon": (load.tendon_line, "tendon_lines.csv"),
     "pad": (load.pad, "pads.csv"),
+    "actuator": (actuator, "actuators.csv"),
 }
 KIND_ORDER = tuple(_CATALOG)
 
@@ -59,6 +61,11 @@ def _describe(kind: str, row) -> str:
         return f"hex nut {row.thread}"
     if kind == "tendon":
         return f"braided line {row.diameter_mm:g} mm, rated {row.rated_load_n:.4g} N"
+    if kind == "actuator":
+        turns = ", multi-turn mode" if row.multi_turn else ""
+        return (f"{row.kind.replace('_', ' ')} {row.part_id}: stall {row.stall_torque_nmm:g} N·mm, rated"
+                f" {row.rated_torque_used_nmm:g} N·mm{'' if row.rated_is_published else ' (0.2 x stall)'} at"
+                f" {row.voltage_v:g} V, {row.no_load_speed_rpm:g} rev/min, {row.rotation_range_deg:g} deg{turns}")
     return f"pad {row.thickness_mm:g} x {row.width_mm:g} x {row.length_mm:g} mm"
 
 
@@ -150,6 +157,7 @@ def bom_lines(design: Design, assembly: Assembly, prices: PriceList | None = Non
                         if v.kind in ("torsion_spring", "extension_spring") else ""),
             "source": f"catalog {filename} row {v.part_id}: {row.source}",
             "note": v.note,
+            **({"catalog_row": as_dict(row)} if v.kind == "actuator" else {}),
             "_price": _unit_price(v, row, filename, prices),
         }
     for key in sorted(merged):
@@ -164,8 +172,7 @@ def bom_lines(design: Design, assembly: Assembly, prices: PriceList | None = Non
     return lines
 
 
-def bom_document(design: Design, assembly: Assembly, *, grip_force_n: float,
-                 prices: PriceList | None = None) -> dict:
+def bom_document(design: Design, assembly: Assembly, *, prices: PriceList | None = None) -> dict:
     """The whole BOM: lines, totals, chosen-part warnings and the actuator requirements.
 
     ``totals.known_cost_usd`` sums the lines with a price and is None when no line has one (an
@@ -173,8 +180,8 @@ def bom_document(design: Design, assembly: Assembly, *, grip_force_n: float,
     lines = bom_lines(design, assembly, prices)
     known = [ln["total_cost_usd"] for ln in lines if ln["total_cost_usd"] is not None]
     chosen = assembly.chosen
-    act = actuator_requirements(design, grip_force_n)
-    act = {k: v for k, v in act.items() if k != "fingertip_poses"}
+    # The one requirement, computed when the parts were chosen (cadgen.parts.chosen_parts).
+    act = {k: v for k, v in chosen.actuator_requirement.items() if k != "fingertip_poses"}
     return {
         "design": design.name,
         "material": design.fabrication.material,
@@ -190,11 +197,98 @@ def bom_document(design: Design, assembly: Assembly, *, grip_force_n: float,
         },
         "warnings": [f"{field}: {sel.warning}" for field, sel in chosen.selections.items()
                      if sel is not None and sel.warning] + tendon_warnings(chosen.tendon, act)
-                    + [f"{part}: {why}" for part, why in spring_reasons(design, chosen)],
+                    + [f"{part}: {why}" for part, why in spring_reasons(design, chosen)]
+                    + _stall_warning(chosen) + _runout_warning(design, chosen, assembly),
         "tendon_check": {
             "line": chosen.tendon.part_id, "rated_load_n": chosen.tendon.rated_load_n,
             "squeezing_tendon_force_n": _r(act["tendon_force_squeezing_n"], 2),
         },
         "actuator": {k: (_r(v, 2) if isinstance(v, float) else
                          [_r(x, 2) for x in v] if isinstance(v, list) else v) for k, v in act.items()},
+        "actuator_choice": _json_floats(chosen.actuator.to_dict()) if chosen.actuator is not None else None,
+        "actuator_operating_point": _operating_point(design, chosen, assembly),
     }
+
+
+def _stall_warning(chosen) -> list[str]:
+    """A warning when the chosen motor at stall pulls each flexor harder than the line's rating:
+    the line is sized for the working forces, a stalled motor can break it."""
+    c = chosen.actuator
+    if c is None:
+        return []
+    per_line = c.stall_torque_nmm / c.spool_radius_mm / 2
+    if per_line <= chosen.tendon.rated_load_n:
+        return []
+    return [f"actuator: {c.actuator.part_id} at stall pulls {per_line:.4g} N on each flexor (stall"
+            f" {c.stall_torque_nmm:g} N·mm on a {c.spool_radius_mm:g} mm spool), above the {chosen.tendon.part_id}"
+            f" line's {chosen.tendon.rated_load_n:.4g} N rating: limit the motor's torque (e.g. its PWM or"
+            f" current limit) to the working point or choose a stronger parts.tendon_line"]
+
+
+def _runout_factor(design: Design, assembly) -> tuple[float, float]:
+    """(largest bend of the flexors' run-out to the spool in deg, its capstan factor
+    exp(model.mu x bend)): the tension the motor must pull over the tension at the palm's exit,
+    a loss the kinetic requirement (taken at the palm) does not hold."""
+    drive = getattr(assembly, "drive", None)
+    if drive is None:
+        return 0.0, 1.0
+    bend = max(run.bend_angle_deg for run in drive.layout.runouts)
+    return bend, math.exp(design.model.mu * math.radians(bend))
+
+
+def _runout_warning(design: Design, chosen, assembly) -> list[str]:
+    """A warning when the run-out's capstan loss takes the requirement past the rated torque."""
+    c = chosen.actuator
+    bend, factor = _runout_factor(design, assembly)
+    if c is None or factor <= 1.0:
+        return []
+    need = c.torque_needed_nmm * factor
+    if need <= c.rated_torque_nmm:
+        return []
+    return [f"actuator: the flexors' {bend:.0f} deg bend to the spool (capstan x {factor:.3g} at model.mu ="
+            f" {design.model.mu:g}) is not in the requirement; with it {c.actuator.part_id} would need"
+            f" {need:.0f} N·mm ({c.safety_factor:g} x {c.load_torque_max_nmm * factor:.0f}), above its"
+            f" {c.rated_torque_nmm:.0f} N·mm rated ({c.load_torque_max_nmm * factor:.0f} N·mm without the safety factor)"]
+
+
+def _operating_point(design: Design, chosen, assembly=None) -> dict | None:
+    """The chosen motor against the one requirement over the stroke: per fingertip pose the
+    spool travel and the torque the grip needs (with and without the safety factor), the
+    enveloping torque, the grip per finger the motor holds at rated torque / safety factor and at
+    stall, and the least time to close at the no-load speed."""
+    c = chosen.actuator
+    if c is None:
+        return None
+    req = chosen.actuator_requirement
+    r, sf = c.spool_radius_mm, c.safety_factor
+    stroke = [{"travel_mm": _r(p["travel_mm"], 3), "theta1_deg": _r(p["theta1_deg"], 3),
+               "load_torque_nmm": None if p["squeezing_tendon_n"] is None else _r(2 * p["squeezing_tendon_n"] * r, 2)}
+              for p in req["fingertip_poses"]]
+    return {
+        "part_id": c.actuator.part_id, "spool_radius_mm": r, "safety_factor": sf,
+        "rated_torque_nmm": c.rated_torque_nmm, "stall_torque_nmm": c.stall_torque_nmm,
+        "torque_needed_nmm": _r(c.torque_needed_nmm, 2), "load_torque_max_nmm": _r(c.load_torque_max_nmm, 2),
+        "enveloping_load_torque_nmm": _r(req["spool_force_enveloping_n"] * r, 2),
+        "governs": req["governs"],
+        "rotation_needed_deg": _r(c.rotation_needed_deg, 2),
+        "rotation_with_margin_deg": _r(c.rotation_with_margin_deg, 2),
+        "rotation_range_deg": c.actuator.rotation_range_deg, "multi_turn": c.actuator.multi_turn,
+        "close_time_s": _r(c.close_time_s, 3), "no_load_speed_rpm": c.actuator.no_load_speed_rpm,
+        "runout_bend_deg": _r(_runout_factor(design, assembly)[0], 3),
+        "runout_capstan_factor": _r(_runout_factor(design, assembly)[1], 4),
+        "torque_needed_with_runout_nmm": _r(c.torque_needed_nmm * _runout_factor(design, assembly)[1], 2),
+        "grip_at_rated_n": _r(holdable_grip_n(design, c.rated_torque_nmm / (sf * r)), 2),
+        "grip_at_stall_n": _r(holdable_grip_n(design, c.stall_torque_nmm / r), 2),
+        "stroke": stroke,
+    }
+
+
+def _json_floats(value, digits: int = 4):
+    """Floats rounded for the BOM document (nested dicts and lists)."""
+    if isinstance(value, float):
+        return _r(value, digits)
+    if isinstance(value, dict):
+        return {k: _json_floats(v, digits) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_floats(v, digits) for v in value]
+    return value

@@ -27,7 +27,9 @@ from ..kinetics.travel import joint_travel_rad, open_pose
 from ..kinetics.torques import joint_torques
 from ..optimize.problems import default_bounds
 from . import features as f
+from .actuator_parts import Drive, drive_for
 from .constraint_path import span
+from .drive import TOP_PLATE_MM
 from .envelope import joint_spring_envelope
 from .layout import PALM_BASE_DEPTH_MM, SCREW_ZONE_MM, extensor_pocket, joint_layout
 from .mandrel import JOINTS as MANDREL_JOINTS, place as place_mandrel, radius_limits
@@ -38,12 +40,14 @@ from .parts import (CSG_OVERLAP_MM, EXTENSOR_BEND_MM, MOUNT_HOLE_DEPTH_MM, PAD_R
 
 #: Tendon left at each tied end for the knot (mm); every tendon has two ends.
 TIE_OFF_MM = 30.0
-#: Flexor length from the palm's bottom face to the motor's spool, below the palm (mm).
+#: Flexor length from the palm's bottom face to the motor's spool, below the palm (mm), for the
+#: simulators' stand-in drum; the cut length uses the built run-out (:mod:`cadgen.geometry.drive`).
 MOTOR_LEAD_MM = 60.0
 #: How far the silicone pads stand proud of the inner faces (mm): pad thickness - recess depth.
 PAD_PROUD_MM = 0.5
-#: Mounting plate below the palm the mounting screws pass (mm): screw = plate + thread engagement.
-MOUNT_PLATE_MM = 4.0
+#: Mounting plate below the palm the mounting screws pass (mm): screw = plate + thread engagement;
+#: the motor bracket's top plate.
+MOUNT_PLATE_MM = TOP_PLATE_MM
 #: Shortest thread a mounting screw must have in the palm's tapped hole (mm).
 MOUNT_THREAD_ENGAGEMENT_MM = 6.0
 #: Extensor tensioning screw: reach beyond the palm's screw zone, at least (nut and first
@@ -90,6 +94,7 @@ class Assembly:
     hardware: Hardware | None = None
     chosen: ChosenParts | None = None  # the bought parts the build was given
     kit: tuple = ()  # the mandrel tuning kit (cadgen.geometry.mandrel_kit.KitEntry)
+    drive: Drive | None = None  # motor, spool and bracket placed under the palm
 
 
 # --------------------------------------------------------------------------------------------
@@ -129,10 +134,11 @@ def closed_pose(design: Design) -> tuple[float, float]:
     return t1, math.pi / 2 - t1
 
 
-def tendon_paths(design: Design, hw: Hardware, extensor_spring) -> dict[str, float]:
+def tendon_paths(design: Design, hw: Hardware, extensor_spring, motor_lead_mm: float = MOTOR_LEAD_MM
+                 ) -> dict[str, float]:
     """Length of each tendon of one finger between its two ends at the open pose (mm).
 
-    flexor: spool lead + palm channel from the bottom face to t0 + the kinetic path t0..t3
+    flexor: spool lead (``motor_lead_mm``: the run-out to the drum and the turns on it) + palm channel from the bottom face to t0 + the kinetic path t0..t3
     (:func:`cadgen.kinetics.torques.joint_torques`, taut string over the mandrels).
     extensor: distal tie bore, outer wraps r2 (theta2 - asin s) and r1 (theta1 + asin s) with the
     outer common tangent sqrt(L1^2 - (r1 - r2)^2) between them (s = (r1 - r2) / L1), the palm's
@@ -151,7 +157,7 @@ def tendon_paths(design: Design, hw: Hardware, extensor_spring) -> dict[str, flo
     e /= np.linalg.norm(e)
     bottom = -d.palm_thickness_mm / 2 - PALM_BASE_DEPTH_MM
     palm_channel = (design.routing.t0_mm[1] - bottom) / max(e[1], 1e-6)
-    flexor = MOTOR_LEAD_MM + palm_channel + float(t.flexor_length[0, 0])
+    flexor = motor_lead_mm + palm_channel + float(t.flexor_length[0, 0])
 
     j1 = d.palm_length_mm / 2
     r1, r2, rc, L1 = m.r1_mm, m.r2_mm, m.constraint_r_mm, d.proximal_length_mm
@@ -203,17 +209,29 @@ def _pad(length_mm: float, width_mm: float, what: str) -> load.Pad:
     return min(fits, key=lambda p: (p.width_mm * p.length_mm, p.part_id))
 
 
-def build_assembly(design: Design, chosen: ChosenParts) -> Assembly:
+def build_assembly(design: Design, chosen: ChosenParts, *, with_drive: bool = True) -> Assembly:
     """Build every printed part and declare every bought part of the two-finger gripper from the
-    parts chosen for it (:func:`cadgen.parts.chosen_parts`)."""
+    parts chosen for it (:func:`cadgen.parts.chosen_parts`); with ``with_drive`` also the motor,
+    its spool and bracket (StageError in one line when no motor was chosen)."""
     hw = hardware(design, chosen)
     pin = chosen.pin
+    if not with_drive:
+        return _fingers_only(design, chosen, hw)
+    if chosen.actuator is None:
+        raise StageError("build", f"actuator: {chosen.actuator_refusal}")
+    drive = drive_for(design, geometry(design, hw), chosen.actuator, chosen.actuator_requirement["travel_max_mm"])
+    sp = drive.parts.spool_layout
     printed = (
         PrintedPart("palm", 1, palm(design, hw), "both proximal joints, flexor exits, extensor"
                     " spring pockets with tensioning screws, constraint anchors, M3 mounting holes"),
         PrintedPart("proximal_link", 2, proximal_link(design, hw), "one per finger (identical prints)"),
         PrintedPart("distal_link", 2, distal_link(design, hw), "one per finger (identical prints)"),
         *fitted_mandrels(design, hw),
+        PrintedPart("spool", 1, drive.parts.spool, f"on the {chosen.actuator.actuator.part_id} horn: two drums"
+                    f" of line radius {sp.line_radius_mm:g} mm, tie-off post"),
+        PrintedPart("motor_bracket", 1, drive.bracket, f"holds the {chosen.actuator.actuator.part_id} by its case"
+                    " holes under the palm, flexor lugs, robot face"
+                    + (f" ({design.actuator.robot_flange})" if design.actuator.robot_flange != "none" else "")),
     )
     vit: list[Vitamin] = []
     for _finger in ("right", "left"):
@@ -254,7 +272,14 @@ def build_assembly(design: Design, chosen: ChosenParts) -> Assembly:
                            " to the end of its trap: centred on the screw axis)"))
         vit.append(Vitamin("screw", anchor.part_id, 1, "constraint tendon anchor (tendon wound on it)"))
     for _side in ("right", "left"):
-        vit.append(Vitamin("screw", mount.part_id, 1, f"mounting: tapped hole, plate up to {MOUNT_PLATE_MM:g} mm"))
+        vit.append(Vitamin("screw", mount.part_id, 1, f"bracket to palm: up through the bracket's pillar (head on"
+                                                      f" its {MOUNT_PLATE_MM:g} mm top plate) into the palm's"
+                                                      " tapped hole"))
+    act = chosen.actuator.actuator
+    vit.append(Vitamin("actuator", act.part_id, 1, f"in the bracket, horn up; spool radius"
+                                                   f" {chosen.actuator.spool_radius_mm:g} mm; {act.voltage_v:g} V"))
+    for line in drive.parts.spool_layout.bom_lines() + drive.parts.mount_layout.bom_lines():
+        vit.append(Vitamin("screw", line["part_id"], line["qty"], line["what"]))
     for link, interval in pad_intervals(design, hw).items():
         if interval is None:
             continue
@@ -263,14 +288,17 @@ def build_assembly(design: Design, chosen: ChosenParts) -> Assembly:
         for _finger in ("right", "left"):
             vit.append(Vitamin("pad", pad.part_id, 1, f"{link}: trimmed to {x1 - x0:.1f} x {z1 - z0:.1f} mm"
                                                        f" for its recess"))
-    paths = tendon_paths(design, hw, chosen.extensor_spring)
-    for name, path in paths.items():
-        cut = round(path + 2 * TIE_OFF_MM, 1)
-        for _finger in ("right", "left"):
+    on_drum = sp.turns_per_drum * 2 * math.pi * sp.line_radius_mm
+    for finger, run in zip(("right", "left"), drive.layout.runouts):
+        paths = tendon_paths(design, hw, chosen.extensor_spring, motor_lead_mm=run.length_mm() + on_drum)
+        for name, path in paths.items():
+            cut = round(path + 2 * TIE_OFF_MM, 1)
             vit.append(Vitamin("tendon", chosen.tendon.part_id, 1,
-                               f"{name}: path {path:.1f} mm at the open pose + 2 x {TIE_OFF_MM:g} mm tie-off",
+                               f"{name}: path {path:.1f} mm at the open pose + 2 x {TIE_OFF_MM:g} mm tie-off"
+                               + (f" ({finger} finger: {run.drum} drum)" if name == "flexor" else ""),
                                float(cut)))
-    return Assembly(printed=printed, vitamins=tuple(vit), hardware=hw, chosen=chosen, kit=tuning_kit(design, hw))
+    return Assembly(printed=printed, vitamins=tuple(vit), hardware=hw, chosen=chosen, kit=tuning_kit(design, hw),
+                    drive=drive)
 
 
 def fitted_mandrels(design: Design, hw: Hardware) -> tuple[PrintedPart, ...]:
@@ -309,6 +337,17 @@ def bodies_with_mandrels(design: Design, assembly: Assembly, both_fingers: bool 
     return out
 
 
+def _fingers_only(design: Design, chosen: ChosenParts, hw: Hardware) -> Assembly:
+    """The palm and both fingers with their joint hardware, without the drive (no BOM lines)."""
+    printed = (
+        PrintedPart("palm", 1, palm(design, hw), "both proximal joints, flexor exits, extensor spring pockets"),
+        PrintedPart("proximal_link", 2, proximal_link(design, hw), "one per finger (identical prints)"),
+        PrintedPart("distal_link", 2, distal_link(design, hw), "one per finger (identical prints)"),
+        *fitted_mandrels(design, hw),
+    )
+    return Assembly(printed=printed, vitamins=(), hardware=hw, chosen=chosen, drive=None)
+
+
 # --------------------------------------------------------------------------------------------
 # Placing the parts at a pose (palm frame)
 
@@ -334,8 +373,9 @@ def _place(solid: Manifold, x: float, y: float, angle_rad: float) -> Manifold:
 
 
 def placed(design: Design, assembly: Assembly, theta1: float, theta2: float,
-           with_hardware: bool = True) -> list[tuple[str, Manifold]]:
-    """(name, solid) of every part of both fingers at (theta1, theta2) in the palm frame."""
+           with_hardware: bool = True, with_drive: bool = False) -> list[tuple[str, Manifold]]:
+    """(name, solid) of every part of both fingers at (theta1, theta2) in the palm frame; with
+    ``with_drive`` also the motor bracket, the spool and the actuator's case under the palm."""
     parts = {p.name: p.solid for p in assembly.printed}
     d = design.dimensions
     j1x = d.palm_length_mm / 2
@@ -354,6 +394,12 @@ def placed(design: Design, assembly: Assembly, theta1: float, theta2: float,
     out = [("palm", parts["palm"])]
     out += [(f"right_{n}", s) for n, s in right]
     out += [(f"left_{n}", s.rotate((0.0, 180.0, 0.0))) for n, s in right]
+    if with_drive and assembly.drive is not None:
+        drv = assembly.drive
+        act = drv.parts.choice.actuator
+        (x0, x1), (y0, y1), (z0, z1) = act.body_box_mm()
+        case = f.prism(f.rect(x0, x1, y0, y1), z0, z1) + f.zcyl(0.0, 0.0, act.horn_od_mm / 2, 0.0, act.horn_protrusion_mm)
+        out += [("motor_bracket", drv.bracket), ("spool", drv.spool_placed()), ("actuator", drv.in_palm(case))]
     return out
 
 

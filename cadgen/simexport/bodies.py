@@ -37,6 +37,7 @@ SIDE_SITE_GAP_MM = 1.0
 #: How far below the palm's bottom face the spool's tendon sites sit at rest (mm); the spool
 #: stands for the motor's drum, MOTOR_LEAD_MM of flexor below the palm, and slides along -y.
 SPOOL_DROP_MM = MOTOR_LEAD_MM
+#: The printed parts a simulator moves.
 #: Slack left in each flexor at the open pose so that the unloaded fingers rest on their stops
 #: rather than on the cable (mm).
 FLEXOR_SLACK_MM = 1e-3
