@@ -20,6 +20,9 @@ from cadgen.geometry.slicer import find_slicer, slice_file
 from cadgen.parts import assemble
 from cadgen.geometry.tendon_path import Sections, _shortest, grow
 
+#: The files sharing the pipeline fixture run on one pytest-xdist worker (it is computed once).
+pytestmark = pytest.mark.xdist_group("first_run")
+
 ROOT = Path(__file__).resolve().parents[1]
 VELO = ROOT / "templates" / "velo-paper.toml"
 
@@ -171,6 +174,23 @@ def test_prusaslicer_slices_a_written_part(velo, tmp_path):
     (tmp_path / "distal_link.stl").write_bytes(stl_bytes([mesh_arrays(clean(oriented(distal, o)))]))
     est = slice_file(find_slicer(), tmp_path / "distal_link.stl", supports=o.supports_needed)
     assert est["print_time_s"] > 0 and est["filament_mm"] > 0
+
+
+@pytest.mark.skipif(find_slicer() is None, reason="prusa-slicer is not installed (optional tool)")
+def test_prusaslicer_slices_every_written_part_and_the_plate(first_run):
+    import json
+
+    from cadgen.geometry.slicer import slice_build
+
+    out, _records, _logs = first_run
+    orientation = json.loads((out / "build.json").read_text())["orientation"]
+    assert set(orientation) == {"palm", "proximal_link", "distal_link"}
+    sliced = slice_build(out, orientation)
+    assert sliced["available"] is True
+    for name, est in [*sliced["parts"].items(), ("plate", sliced["plate"])]:
+        assert est["print_time_s"] > 0 and est["filament_mm"] > 0, name
+        if name != "plate":
+            assert est["supports"] == orientation[name]["supports_needed"], name
 
 
 def test_without_the_slicer_the_build_says_so_in_one_line(tmp_path, monkeypatch):

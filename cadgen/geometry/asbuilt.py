@@ -20,7 +20,7 @@ from ..kinetics.behaviour import behaviour_margins
 from ..kinetics.cost import CostConfig, cost_terms, design_lengths
 from ..kinetics.finger import FINGERTIP, pose_set
 from ..kinetics.torques import ArmCorrection, joint_torques
-from .assembly import Assembly
+from .assembly import Assembly, bodies_with_mandrels
 from .parts import geometry
 from .tendon_path import line_ends, sections_from_solids, solve
 
@@ -39,12 +39,14 @@ def as_built(design: Design, assembly: Assembly) -> dict:
     """As-built arms at every pose of both pose sets, compared with the model, and S and the
     behaviour margins with the built arms beside the model's (JSON-ready)."""
     geo = geometry(design, assembly.hardware)
-    solids = {p.name: p.solid for p in assembly.printed}
+    # The line wraps the fitted mandrels: they are part of their bodies' flexor-plane sections.
+    solids = bodies_with_mandrels(design, assembly, both_fingers=False)
     sections = sections_from_solids(solids, z_mm=geo.lay.z_flexor,
                                     tendon_d_mm=design.fabrication.tendon_diameter_mm,
                                     ends=line_ends(design, geo))
     ps = pose_set(design.model)
-    params = np.array(design.kinetic_vector(), dtype=float)
+    # The model of the finger the fitted mandrels make (a tuning-kit mandrel changes r1 or r2).
+    params = np.array(design.as_fitted().kinetic_vector(), dtype=float)
     lengths = design_lengths(design)
     model = joint_torques(params, lengths, ps.theta1, ps.theta2, mu=0.0, entry=design.model.flexor_entry)
     poses, d1, d2 = [], [], []
@@ -59,6 +61,7 @@ def as_built(design: Design, assembly: Assembly) -> dict:
             "arm1_mm": round(line.arm1_mm, 6), "model_arm1_mm": round(m1, 6), "error1_mm": round(d1[-1], 6),
             "arm2_mm": round(line.arm2_mm, 6), "model_arm2_mm": round(m2, 6), "error2_mm": round(d2[-1], 6),
             "leaves_part_mm": {k: round(v, 4) for k, v in line.leave_mm.items()},
+            "passes_point_mm": {k: round(v, 4) for k, v in line.passes_mm.items()},
             "line_length_mm": round(line.length_mm, 4),
         })
     d1, d2 = np.array(d1), np.array(d2)
@@ -97,11 +100,12 @@ def check_arms(design: Design, doc: dict) -> None:
         return
     joint, pose, err = worst
     a, b = SPANS[joint]
-    leave = pose["leaves_part_mm"]
-    point = a if leave[a] >= leave[b] else b
+    leave, miss = pose["leaves_part_mm"], pose["passes_point_mm"]
+    point = a if miss[a] >= miss[b] else b
     key = "1" if joint == "J1" else "2"
     raise StageError("build", f"flexor exit at routing point {point}: the as-built moment arm at {joint} is"
                               f" {pose[f'arm{key}_mm']:.3f} mm against the model's {pose[f'model_arm{key}_mm']:.3f}"
                               f" mm (error {err:+.3f} mm > fabrication.max_arm_error_mm = {limit:g}) at theta1 ="
                               f" {pose['theta1_deg']:.1f} deg, theta2 = {pose['theta2_deg']:.1f} deg; the line"
-                              f" leaves its part {leave[point]:.2f} mm from {point}")
+                              f" passes {miss[point]:.2f} mm from {point} and leaves its part"
+                              f" {leave[point]:.2f} mm from it")

@@ -27,21 +27,28 @@ from ..kinetics.travel import joint_travel_rad, open_pose
 from ..kinetics.torques import joint_torques
 from ..optimize.problems import default_bounds
 from . import features as f
+from .actuator_parts import Drive, drive_for
+from .constraint_path import span
+from .drive import TOP_PLATE_MM
 from .envelope import joint_spring_envelope
 from .layout import PALM_BASE_DEPTH_MM, SCREW_ZONE_MM, extensor_pocket, joint_layout
 from .link_room import link_room, max_r1_for_pocket_mm
+from .mandrel import JOINTS as MANDREL_JOINTS, place as place_mandrel, radius_limits
+from .mandrel_kit import tuning_kit
 from .parts import (CSG_OVERLAP_MM, EXTENSOR_BEND_MM, MOUNT_HOLE_DEPTH_MM, PAD_RECESS_MM, Hardware, Spring,
-                    distal_link, distal_ties, geometry, joint_legs, pad_intervals, palm, palm_aux_layout,
-                    palm_flexor_limits, palm_flexor_run, proximal_link)
+                    constraint_channel_ends, distal_link, distal_ties, geometry, joint_legs, mandrel_part,
+                    pad_intervals, palm, palm_aux_layout, palm_flexor_limits, palm_flexor_run, proximal_link)
 
 #: Tendon left at each tied end for the knot (mm); every tendon has two ends.
 TIE_OFF_MM = 30.0
-#: Flexor length from the palm's bottom face to the motor's spool, below the palm (mm).
+#: Flexor length from the palm's bottom face to the motor's spool, below the palm (mm), for the
+#: simulators' stand-in drum; the cut length uses the built run-out (:mod:`cadgen.geometry.drive`).
 MOTOR_LEAD_MM = 60.0
 #: How far the silicone pads stand proud of the inner faces (mm): pad thickness - recess depth.
 PAD_PROUD_MM = 0.5
-#: Mounting plate below the palm the mounting screws pass (mm): screw = plate + thread engagement.
-MOUNT_PLATE_MM = 4.0
+#: Mounting plate below the palm the mounting screws pass (mm): screw = plate + thread engagement;
+#: the motor bracket's top plate.
+MOUNT_PLATE_MM = TOP_PLATE_MM
 #: Shortest thread a mounting screw must have in the palm's tapped hole (mm).
 MOUNT_THREAD_ENGAGEMENT_MM = 6.0
 #: Extensor tensioning screw: reach beyond the palm's screw zone, at least (nut and first
@@ -87,6 +94,8 @@ class Assembly:
     vitamins: tuple[Vitamin, ...]
     hardware: Hardware | None = None
     chosen: ChosenParts | None = None  # the bought parts the build was given
+    kit: tuple = ()  # the mandrel tuning kit (cadgen.geometry.mandrel_kit.KitEntry)
+    drive: Drive | None = None  # motor, spool and bracket placed under the palm
 
 
 # --------------------------------------------------------------------------------------------
@@ -126,17 +135,19 @@ def closed_pose(design: Design) -> tuple[float, float]:
     return t1, math.pi / 2 - t1
 
 
-def tendon_paths(design: Design, hw: Hardware, extensor_spring) -> dict[str, float]:
+def tendon_paths(design: Design, hw: Hardware, extensor_spring, motor_lead_mm: float = MOTOR_LEAD_MM
+                 ) -> dict[str, float]:
     """Length of each tendon of one finger between its two ends at the open pose (mm).
 
-    flexor: spool lead + palm channel from the bottom face to t0 + the kinetic path t0..t3
+    flexor: spool lead (``motor_lead_mm``: the run-out to the drum and the turns on it) + palm channel from the bottom face to t0 + the kinetic path t0..t3
     (:func:`cadgen.kinetics.torques.joint_torques`, taut string over the mandrels).
     extensor: distal tie bore, outer wraps r2 (theta2 - asin s) and r1 (theta1 + asin s) with the
     outer common tangent sqrt(L1^2 - (r1 - r2)^2) between them (s = (r1 - r2) / L1), the palm's
     run to the bend, the 90 deg bend and the drop to the spring pocket, plus the pocket length the
     spring leaves at the open pose (screw fully out).
-    constraint: palm run from the anchor screw, wraps rc theta1 and rc theta2 on the inner side,
-    L1 between them, and the distal tie bore.
+    constraint: the palm's channel from the anchor screw, the free span past J1's cam, the
+    proximal link's channel, the free span past J2's cam (each as the routed line runs at the
+    open pose, :mod:`cadgen.geometry.constraint_path`) and the distal tie bore.
     """
     d, m = design.dimensions, design.mandrels
     geo = geometry(design, hw)
@@ -147,7 +158,7 @@ def tendon_paths(design: Design, hw: Hardware, extensor_spring) -> dict[str, flo
     e /= np.linalg.norm(e)
     bottom = -d.palm_thickness_mm / 2 - PALM_BASE_DEPTH_MM
     palm_channel = (design.routing.t0_mm[1] - bottom) / max(e[1], 1e-6)
-    flexor = MOTOR_LEAD_MM + palm_channel + float(t.flexor_length[0, 0])
+    flexor = motor_lead_mm + palm_channel + float(t.flexor_length[0, 0])
 
     j1 = d.palm_length_mm / 2
     r1, r2, rc, L1 = m.r1_mm, m.r2_mm, m.constraint_r_mm, d.proximal_length_mm
@@ -161,7 +172,10 @@ def tendon_paths(design: Design, hw: Hardware, extensor_spring) -> dict[str, flo
     in_pocket = max((pocket_top - pocket_bottom) - (e_row.free_length_mm + stretch), 0.0)
     extensor = (tie + r2 * (th2 - s) + math.sqrt(L1 ** 2 - (r1 - r2) ** 2) + r1 * (th1 + s)
                 + palm_run + in_pocket)
-    constraint = (j1 - aux.x_anchor) + rc * max(th1, 0.0) + L1 + rc * max(th2, 0.0) + tie
+    ends = constraint_channel_ends(design, geo)
+    constraint = ((aux.x_constraint - aux.x_anchor) + span(ends["palm"], ends["proximal_j1"], th1, rc)[0]
+                  + (ends["proximal_j2"][0] + L1 - ends["proximal_j1"][0])
+                  + span(ends["proximal_j2"], ends["distal"], th2, rc)[0] + tie)
     return {"flexor": flexor, "extensor": extensor, "constraint": constraint}
 
 
@@ -196,16 +210,29 @@ def _pad(length_mm: float, width_mm: float, what: str) -> load.Pad:
     return min(fits, key=lambda p: (p.width_mm * p.length_mm, p.part_id))
 
 
-def build_assembly(design: Design, chosen: ChosenParts) -> Assembly:
+def build_assembly(design: Design, chosen: ChosenParts, *, with_drive: bool = True) -> Assembly:
     """Build every printed part and declare every bought part of the two-finger gripper from the
-    parts chosen for it (:func:`cadgen.parts.chosen_parts`)."""
+    parts chosen for it (:func:`cadgen.parts.chosen_parts`); with ``with_drive`` also the motor,
+    its spool and bracket (StageError in one line when no motor was chosen)."""
     hw = hardware(design, chosen)
     pin = chosen.pin
+    if not with_drive:
+        return _fingers_only(design, chosen, hw)
+    if chosen.actuator is None:
+        raise StageError("build", f"actuator: {chosen.actuator_refusal}")
+    drive = drive_for(design, geometry(design, hw), chosen.actuator, chosen.actuator_requirement["travel_max_mm"])
+    sp = drive.parts.spool_layout
     printed = (
         PrintedPart("palm", 1, palm(design, hw), "both proximal joints, flexor exits, extensor"
                     " spring pockets with tensioning screws, constraint anchors, M3 mounting holes"),
         PrintedPart("proximal_link", 2, proximal_link(design, hw), "one per finger (identical prints)"),
         PrintedPart("distal_link", 2, distal_link(design, hw), "one per finger (identical prints)"),
+        *fitted_mandrels(design, hw),
+        PrintedPart("spool", 1, drive.parts.spool, f"on the {chosen.actuator.actuator.part_id} horn: two drums"
+                    f" of line radius {sp.line_radius_mm:g} mm, tie-off post"),
+        PrintedPart("motor_bracket", 1, drive.bracket, f"holds the {chosen.actuator.actuator.part_id} by its case"
+                    " holes under the palm, flexor lugs, robot face"
+                    + (f" ({design.actuator.robot_flange})" if design.actuator.robot_flange != "none" else "")),
     )
     vit: list[Vitamin] = []
     for _finger in ("right", "left"):
@@ -246,7 +273,14 @@ def build_assembly(design: Design, chosen: ChosenParts) -> Assembly:
                            " to the end of its trap: centred on the screw axis)"))
         vit.append(Vitamin("screw", anchor.part_id, 1, "constraint tendon anchor (tendon wound on it)"))
     for _side in ("right", "left"):
-        vit.append(Vitamin("screw", mount.part_id, 1, f"mounting: tapped hole, plate up to {MOUNT_PLATE_MM:g} mm"))
+        vit.append(Vitamin("screw", mount.part_id, 1, f"bracket to palm: up through the bracket's pillar (head on"
+                                                      f" its {MOUNT_PLATE_MM:g} mm top plate) into the palm's"
+                                                      " tapped hole"))
+    act = chosen.actuator.actuator
+    vit.append(Vitamin("actuator", act.part_id, 1, f"in the bracket, horn up; spool radius"
+                                                   f" {chosen.actuator.spool_radius_mm:g} mm; {act.voltage_v:g} V"))
+    for line in drive.parts.spool_layout.bom_lines() + drive.parts.mount_layout.bom_lines():
+        vit.append(Vitamin("screw", line["part_id"], line["qty"], line["what"]))
     for link, interval in pad_intervals(design, hw).items():
         if interval is None:
             continue
@@ -255,14 +289,64 @@ def build_assembly(design: Design, chosen: ChosenParts) -> Assembly:
         for _finger in ("right", "left"):
             vit.append(Vitamin("pad", pad.part_id, 1, f"{link}: trimmed to {x1 - x0:.1f} x {z1 - z0:.1f} mm"
                                                        f" for its recess"))
-    paths = tendon_paths(design, hw, chosen.extensor_spring)
-    for name, path in paths.items():
-        cut = round(path + 2 * TIE_OFF_MM, 1)
-        for _finger in ("right", "left"):
+    on_drum = sp.turns_per_drum * 2 * math.pi * sp.line_radius_mm
+    for finger, run in zip(("right", "left"), drive.layout.runouts):
+        paths = tendon_paths(design, hw, chosen.extensor_spring, motor_lead_mm=run.length_mm() + on_drum)
+        for name, path in paths.items():
+            cut = round(path + 2 * TIE_OFF_MM, 1)
             vit.append(Vitamin("tendon", chosen.tendon.part_id, 1,
-                               f"{name}: path {path:.1f} mm at the open pose + 2 x {TIE_OFF_MM:g} mm tie-off",
+                               f"{name}: path {path:.1f} mm at the open pose + 2 x {TIE_OFF_MM:g} mm tie-off"
+                               + (f" ({finger} finger: {run.drum} drum)" if name == "flexor" else ""),
                                float(cut)))
-    return Assembly(printed=printed, vitamins=tuple(vit), hardware=hw, chosen=chosen)
+    return Assembly(printed=printed, vitamins=tuple(vit), hardware=hw, chosen=chosen, kit=tuning_kit(design, hw),
+                    drive=drive)
+
+
+def fitted_mandrels(design: Design, hw: Hardware) -> tuple[PrintedPart, ...]:
+    """The fitted mandrels (one per joint and finger), each in its joint frame, at the radii the
+    design says are fitted (``mandrels.fitted_r1_mm`` / ``fitted_r2_mm``, else r1 / r2)."""
+    out = []
+    for joint, r in (("proximal", design.mandrels.fitted_r1), ("distal", design.mandrels.fitted_r2)):
+        name, body, _ = MANDREL_JOINTS[joint]
+        label = "J1" if joint == "proximal" else "J2"
+        out.append(PrintedPart(name, 2, mandrel_part(design, hw, joint, r),
+                               f"{label} mandrel r = {r:.3f} mm (constraint {design.mandrels.constraint_r_mm:.3f} mm),"
+                               f" one per finger: slid into the {body.replace('_', ' ')}'s pocket from its outer face"))
+    return tuple(out)
+
+
+def mandrel_frames(design: Design) -> dict[str, tuple[str, float]]:
+    """Mandrel part name -> (the body carrying it, x of its joint in that body's frame)."""
+    d = design.dimensions
+    return {MANDREL_JOINTS["proximal"][0]: ("palm", d.palm_length_mm / 2),
+            MANDREL_JOINTS["distal"][0]: ("proximal_link", d.proximal_length_mm)}
+
+
+def bodies_with_mandrels(design: Design, assembly: Assembly, both_fingers: bool = True) -> dict[str, Manifold]:
+    """The palm and the links with their fitted mandrels in place (each body's frame): what the
+    tendons wrap and what carries mass. The palm gets both fingers' J1 mandrels unless
+    ``both_fingers`` is False (the right finger's only, for the right finger's flexor plane)."""
+    parts = {p.name: p.solid for p in assembly.printed}
+    out = {name: parts[name] for name in ("palm", "proximal_link", "distal_link")}
+    for name, (body, jx) in mandrel_frames(design).items():
+        if name not in parts:
+            continue
+        m = place_mandrel(parts[name], jx)
+        if body == "palm" and both_fingers:
+            m = m + m.rotate((0.0, 180.0, 0.0))
+        out[body] = out[body] + m
+    return out
+
+
+def _fingers_only(design: Design, chosen: ChosenParts, hw: Hardware) -> Assembly:
+    """The palm and both fingers with their joint hardware, without the drive (no BOM lines)."""
+    printed = (
+        PrintedPart("palm", 1, palm(design, hw), "both proximal joints, flexor exits, extensor spring pockets"),
+        PrintedPart("proximal_link", 2, proximal_link(design, hw), "one per finger (identical prints)"),
+        PrintedPart("distal_link", 2, distal_link(design, hw), "one per finger (identical prints)"),
+        *fitted_mandrels(design, hw),
+    )
+    return Assembly(printed=printed, vitamins=(), hardware=hw, chosen=chosen, drive=None)
 
 
 # --------------------------------------------------------------------------------------------
@@ -290,8 +374,9 @@ def _place(solid: Manifold, x: float, y: float, angle_rad: float) -> Manifold:
 
 
 def placed(design: Design, assembly: Assembly, theta1: float, theta2: float,
-           with_hardware: bool = True) -> list[tuple[str, Manifold]]:
-    """(name, solid) of every part of both fingers at (theta1, theta2) in the palm frame."""
+           with_hardware: bool = True, with_drive: bool = False) -> list[tuple[str, Manifold]]:
+    """(name, solid) of every part of both fingers at (theta1, theta2) in the palm frame; with
+    ``with_drive`` also the motor bracket, the spool and the actuator's case under the palm."""
     parts = {p.name: p.solid for p in assembly.printed}
     d = design.dimensions
     j1x = d.palm_length_mm / 2
@@ -303,9 +388,19 @@ def placed(design: Design, assembly: Assembly, theta1: float, theta2: float,
             right.append((name, _place(s, j1x, 0.0, theta1)))
         for name, s in joint_hardware(design, assembly.hardware, "distal").items():
             right.append((name, _place(s, j2x, j2y, theta1 + theta2)))
+    for name, (body, jx) in mandrel_frames(design).items():
+        if name in parts:
+            m = place_mandrel(parts[name], jx)
+            right.append((name, m if body == "palm" else _place(m, j1x, 0.0, theta1)))
     out = [("palm", parts["palm"])]
     out += [(f"right_{n}", s) for n, s in right]
     out += [(f"left_{n}", s.rotate((0.0, 180.0, 0.0))) for n, s in right]
+    if with_drive and assembly.drive is not None:
+        drv = assembly.drive
+        act = drv.parts.choice.actuator
+        (x0, x1), (y0, y1), (z0, z1) = act.body_box_mm()
+        case = f.prism(f.rect(x0, x1, y0, y1), z0, z1) + f.zcyl(0.0, 0.0, act.horn_od_mm / 2, 0.0, act.horn_protrusion_mm)
+        out += [("motor_bracket", drv.bracket), ("spool", drv.spool_placed()), ("actuator", drv.in_palm(case))]
     return out
 
 
@@ -314,7 +409,8 @@ def placed(design: Design, assembly: Assembly, theta1: float, theta2: float,
 
 
 def routing_bounds(design: Design, hw: Hardware) -> dict[str, tuple[float, float]]:
-    """x ranges (link frames, mm) in which the part layout can carry the routing points.
+    """x ranges (link frames, mm) in which the part layout can carry the routing points, and the
+    mandrel radii r1, r2 it can carry (:func:`cadgen.geometry.mandrel.radius_limits`).
 
     * t1, t3 (on the body *distal* of a joint): a link's bar starts only where the neighbour's
       knuckle and bar can no longer reach it over the joint range (the trims of
@@ -340,6 +436,7 @@ def routing_bounds(design: Design, hw: Hardware) -> dict[str, tuple[float, float
     d = design.dimensions
     clear = geo.cut_r + geo.boss_r
     t0x = design.routing.t0_mm[0]
+    radii = radius_limits(design, geo)
     lo, hi = palm_flexor_limits(design, geo)
     x0, x1 = palm_flexor_run(design, geo)
     return {
@@ -347,9 +444,10 @@ def routing_bounds(design: Design, hw: Hardware) -> dict[str, tuple[float, float
         "t1x": (-d.proximal_length_mm + geo.e_prox1 + geo.boss_r, 0.0),
         "t2x": (-d.proximal_length_mm, -clear),
         "t3x": (-d.distal_length_mm + geo.e_dist + geo.boss_r, 0.0),
-        "r1": (0.0, min(geo.cut_r - design.fabrication.tendon_diameter_mm,
-                        max_r1_for_pocket_mm(link_room(design, geo.lay), d.palm_thickness_mm))),
-        "r2": (0.0, geo.cut_r - design.fabrication.tendon_diameter_mm),
+        **radii,
+        # r1 also moves the palm's extensor pocket outboard towards J1: a thin palm bounds it.
+        "r1": (radii["r1"][0], min(radii["r1"][1],
+                                   max_r1_for_pocket_mm(link_room(design, geo.lay), d.palm_thickness_mm))),
     }
 
 
@@ -362,10 +460,11 @@ def narrowed_to_layout(design: Design, hw: Hardware) -> Design:
         low, high = max(cur[0], lo), min(cur[1], hi)
         if low > high and name in ("r1", "r2"):
             raise DesignError(design.source, f"mandrels.{name}_mm", getattr(design.mandrels, f"{name}_mm"),
-                              f"no {name} can be built: the parts carry it only in {lo:.2f} .. {hi:.2f} mm"
-                              f" and the search bounds allow {cur[0]:.2f} .. {cur[1]:.2f} mm"
+                              f"no {name} can be built: the printed mandrels and their bodies carry {lo:.2f} .. "
+                              f"{hi:.2f} mm (cadgen.geometry.mandrel.radius_limits) and the search bounds allow"
+                              f" {cur[0]:.2f} .. {cur[1]:.2f} mm"
                               + (" (a thicker palm, dimensions.palm_thickness_mm, leaves the extensor"
-                                 " pocket room below the J1 slot)" if name == "r1" else ""))
+                                 " pocket room below the J1 mandrel)" if name == "r1" else ""))
         if low > high:
             point = f"routing.{name[:2]}_mm"
             raise DesignError(design.source, point, list(getattr(design.routing, f"{name[:2]}_mm")),

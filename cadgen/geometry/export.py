@@ -23,17 +23,20 @@ from ..design import Design
 from ..errors import StageError
 from ..kinetics.travel import open_pose
 from .asbuilt import as_built, check_arms
-from .assembly import Assembly, closed_pose, placed
+from .assembly import Assembly, bodies_with_mandrels, closed_pose, placed
 from .assembly_check import (check_fingers, check_insertions, check_legs, check_nut_and_heads, check_shoulders,
                              check_tendons, insertions, measured_fits)
+from .drive_check import check_drive
 from .channels import check_channel_walls, check_exit_posts, check_palm_flexor_layout
+from .constraint_path import constraint_coupling
 from .exploded import render_exploded_finger, render_joint
 from .filecheck import check_written, clean
 from .gltf import GltfMesh, glb_bytes
 from .orient import choose, oriented, placement
+from .parts import constraint_channel_ends, geometry
 from .render import COLOURS, METAL, render_assembly, render_part
 from .slicer import slice_build
-from .validate import check_interference, check_joint_walls, check_solid
+from .validate import check_interference, check_joint_walls, check_mandrel_keys, check_mandrels_seated, check_solid
 
 #: Build plate (mm) and the gap kept between parts on it.
 BED_MM = 200.0
@@ -50,19 +53,26 @@ def gate(design: Design, assembly: Assembly) -> dict:
     check_exit_posts(design, assembly.hardware, meshes)
     check_joint_walls(design, assembly.hardware, meshes)
     check_channel_walls(design, assembly.hardware, meshes)
-    worst = check_interference(design, assembly.hardware, solids)
+    bodies = bodies_with_mandrels(design, assembly)
+    fitted = check_mandrels_seated(design, solids)
+    keys = check_mandrel_keys(design, assembly.hardware)
+    worst = check_interference(design, assembly.hardware, bodies)
     tendon = as_built(design, assembly)
     check_arms(design, tendon)
-    return {"parts": {n: {"volume_mm3": round(s.volume(), 3), "triangles": len(meshes[n].faces)}
+    constraint = constraint_coupling(design, constraint_channel_ends(design, geometry(design, assembly.hardware)))
+    return {"constraint": constraint, "parts": {n: {"volume_mm3": round(s.volume(), 3), "triangles": len(meshes[n].faces)}
                       for n, s in solids.items()},
-            "max_neighbour_overlap_mm3": round(worst, 6), "tendon": tendon,
+            "max_neighbour_overlap_mm3": round(worst, 6), "mandrels_in_pockets_overlap_mm3": fitted,
+            "mandrel_key_walls_mm": keys,
+            "tendon": tendon,
             "assembly_check": assembly_check(design, assembly, solids, meshes)}
 
 
 def assembly_check(design: Design, assembly: Assembly, solids: dict, meshes: dict) -> dict:
     """The gate's assembly check (:mod:`cadgen.geometry.assembly_check`): insertion paths, legs
     seated at the assembled angle, shoulders, nut on its axis, head flush, left vs right finger
-    over the reachable range; and the fits measured on the meshes."""
+    over the reachable range; the drive under the palm (motor path, spool on the horn, case holes,
+    flexor run-out to the drum); and the fits measured on the meshes."""
     hw = assembly.hardware
     paths = insertions(design, hw, solids)
     sweep = check_insertions(paths)
@@ -71,7 +81,8 @@ def assembly_check(design: Design, assembly: Assembly, solids: dict, meshes: dic
     screws = check_nut_and_heads(design, hw, meshes)
     tendons = check_tendons(design, hw, meshes)
     fingers = check_fingers(design, assembly)
-    return {"insertions": [p.to_json() for p in paths], "max_insertion_overlap_mm3": round(sweep, 6),
+    drive = check_drive(design, assembly.drive, solids["palm"])
+    return {"drive": drive, "insertions": [p.to_json() for p in paths], "max_insertion_overlap_mm3": round(sweep, 6),
             "legs": legs, **screws, "tendon_channels_threaded": tendons, "fingers": fingers, "fits": measured_fits(design, hw, solids)}
 
 
@@ -224,17 +235,25 @@ def write_build_files(design: Design, assembly: Assembly, folder: Path, summary:
     flat = {p.name: clean(oriented(p.solid, orientation[p.name])) for p in assembly.printed}
     for name, solid in flat.items():
         atomic.write_bytes(tmp / "stl" / f"{name}.stl", stl_bytes([mesh_arrays(solid)]))
+    # The tuning kit's mandrels, each in its part's print orientation (they are the same shape).
+    kit_files = []
+    for entry in assembly.kit:
+        if entry.solid is not None:
+            (tmp / "stl" / "kit").mkdir(exist_ok=True)
+            atomic.write_bytes(tmp / entry.stl, stl_bytes([mesh_arrays(clean(oriented(entry.solid,
+                                                                                       orientation[entry.part])))]))
+            kit_files.append(entry.stl)
     plate = [(n, clean(s)) for n, s in plate_objects(flat, {p.name: p.quantity for p in assembly.printed})]
     atomic.write_bytes(tmp / "plate.3mf", threemf_bytes(plate))
     th_open, th_closed = open_pose(design.model), closed_pose(design)
-    at_open = placed(design, assembly, *th_open)
+    at_open = placed(design, assembly, *th_open, with_drive=True)
     atomic.write_bytes(tmp / "assembly.stl", stl_bytes([mesh_arrays(clean(s)) for _, s in at_open]))
-    files = ["stl/" + f"{n}.stl" for n in flat] + ["plate.3mf", "assembly.stl"]
+    files = ["stl/" + f"{n}.stl" for n in flat] + kit_files + ["plate.3mf", "assembly.stl"]
     # Read every printable file back: what a user gets must pass, not only the solids.
     checked = check_written(tmp, [f for f in files if f.endswith(".stl")], "plate.3mf",
                             one_body={"assembly.stl": False})
     for label, pose in (("open", th_open), ("closed", th_closed)):
-        atomic.write_bytes(tmp / f"assembly_{label}.glb", assembly_glb(placed(design, assembly, *pose)))
+        atomic.write_bytes(tmp / f"assembly_{label}.glb", assembly_glb(placed(design, assembly, *pose, with_drive=True)))
         files.append(f"assembly_{label}.glb")
     if renders:
         (tmp / "render").mkdir()
@@ -247,7 +266,7 @@ def write_build_files(design: Design, assembly: Assembly, folder: Path, summary:
             render_joint(design, assembly, joint, tmp / "render" / f"joint_{joint}.png")
             files.append(f"render/joint_{joint}.png")
         for label, pose in (("open", th_open), ("closed", th_closed)):
-            render_assembly(placed(design, assembly, *pose), f"{design.name}: {label} pose"
+            render_assembly(placed(design, assembly, *pose, with_drive=True), f"{design.name}: {label} pose"
                             f" (theta1 = {math.degrees(pose[0]):.0f} deg, theta2 = {math.degrees(pose[1]):.0f} deg)",
                             tmp / "render" / f"assembly_{label}.png")
             files.append(f"render/assembly_{label}.png")
@@ -258,6 +277,7 @@ def write_build_files(design: Design, assembly: Assembly, folder: Path, summary:
     sliced = slice_build(tmp, print_info) if slice_parts else None
     summary = {"design": design.name, **summary, "files": files, "files_checked": checked,
                "orientation": print_info, **({"slicing": sliced} if sliced is not None else {}),
+               "mandrel_kit": [e.to_json() for e in assembly.kit],
                "vitamins": [[v.kind, v.part_id, v.quantity, v.length_mm, v.note] for v in assembly.vitamins]}
     atomic.write_text(tmp / "build.json", json.dumps(summary, indent=1, sort_keys=True) + "\n")
     return summary

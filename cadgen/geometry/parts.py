@@ -23,6 +23,7 @@ from .exits import FLANGE_MM, bore_between, bore_from, exit_cuts, exits, line_of
 from .fits import hole_radius
 from .joint import JointLayout, Leg, joint_layout, pocket_top, spring_legs
 from .layout import PALM_BASE_DEPTH_MM, bar_trim, extensor_pocket, joint_ranges
+from .mandrel import mandrel_layout, mandrel_solid, mandrel_sweep, pocket_cut
 
 #: Straight bore kept beyond a routing point before its exit flare (mm).
 ROUTE_LEAD_MM = 1.0
@@ -137,20 +138,39 @@ def geometry(design: Design, hw: Hardware) -> Geometry:
 # Joint features (in the frame of the body, joint at (jx, jy), body's x axis at angle 0)
 
 
-def _mandrel_cuts(design: Design, geo: Geometry, jx: float, r_mm: float, inner_sector) -> Manifold:
-    """Tendon slots of the proximal body of a joint: the flexor plane keeps a disc of radius
-    r - d/2 (the tendon centre line then runs at the moment arm r); the auxiliary plane keeps a
-    cam: r - d/2 on the outer side (extensor) and constraint_r - d/2 over ``inner_sector``
-    (constraint tendon, inner side)."""
-    lay, half_d = geo.lay, design.fabrication.tendon_diameter_mm / 2
-    rc = design.mandrels.constraint_r_mm
-    outer = f.circle(jx, 0.0, geo.cut_r)
-    flexor = outer - f.circle(jx, 0.0, r_mm - half_d)
-    lo, hi = inner_sector
-    cam = f.polar_profile(jx, 0.0, lambda a: (rc if lo <= a <= hi else r_mm) - half_d)
-    aux = outer - cam
+def _mandrel_cuts(design: Design, geo: Geometry, joint: str, jx: float) -> Manifold:
+    """The proximal body's side of a joint's mandrel (:mod:`cadgen.geometry.mandrel`): both tendon
+    planes slotted out to the cut radius (the printed mandrel carries the grooves), and the
+    keyed pocket the mandrel slides into from the outer face."""
+    lay = geo.lay
     s = lay.slot_mm / 2
-    return f.prism(flexor, lay.z_flexor - s, lay.z_flexor + s) + f.prism(aux, lay.z_aux - s, lay.z_aux + s)
+    disc = f.circle(jx, 0.0, geo.cut_r)
+    ml = mandrel_layout(design, geo, joint)
+    return (f.prism(disc, lay.z_flexor - s, lay.z_flexor + s) + f.prism(disc, lay.z_aux - s, lay.z_aux + s)
+            + pocket_cut(ml, jx, 1.0, CSG_OVERLAP_MM))
+
+
+def mandrel_sweep_solid(design: Design, hw: Hardware, joint: str, r_mm: float, reach_mm: float,
+                        inset_mm: float) -> Manifold:
+    """The solid ``joint``'s mandrel of radius ``r_mm`` sweeps going into its pocket, in its
+    body's frame (see :func:`cadgen.geometry.mandrel.mandrel_sweep`)."""
+    geo = geometry(design, hw)
+    (_, t1max), (_, t2max) = joint_ranges(design)
+    jx = design.dimensions.palm_length_mm / 2 if joint == "proximal" else design.dimensions.proximal_length_mm
+    sweep = mandrel_sweep(mandrel_layout(design, geo, joint), r_mm,
+                          _inner_sector(t1max if joint == "proximal" else t2max), reach_mm, inset_mm)
+    return sweep.translate((jx, 0.0, 0.0))
+
+
+def mandrel_part(design: Design, hw: Hardware, joint: str, r_mm: float | None = None) -> Manifold:
+    """The printed mandrel of ``joint`` ("proximal" = J1 in the palm, "distal" = J2 in the
+    proximal link) in its joint frame, with the grooves at ``r_mm`` (default: the design's r1 or
+    r2) and at the constraint radius."""
+    geo = geometry(design, hw)
+    (_, t1max), (_, t2max) = joint_ranges(design)
+    m = design.mandrels
+    r = (m.r1_mm if joint == "proximal" else m.r2_mm) if r_mm is None else r_mm
+    return mandrel_solid(mandrel_layout(design, geo, joint), r, _inner_sector(t1max if joint == "proximal" else t2max))
 
 
 def _inner_sector(theta_max: float) -> tuple[float, float]:
@@ -381,8 +401,7 @@ def proximal_link(design: Design, hw: Hardware) -> Manifold:
     for (q0, q1) in (aux_ext, aux_con):
         cuts.append(f.channel(q0 - (q1 - q0) / np.linalg.norm(q1 - q0) * 0.6, q1 + (q1 - q0) / np.linalg.norm(q1 - q0) * 2.0,
                               geo.channel_r, 1.0, flare_end=False))
-    (_, t1max), (_, t2max) = joint_ranges(design)
-    cuts.append(_mandrel_cuts(design, geo, L1, design.mandrels.r2_mm, _inner_sector(t2max)))
+    cuts.append(_mandrel_cuts(design, geo, "distal", L1))
     cuts.append(_pin_hole(design, geo, L1))
     cuts.append(_leg_slot(design, geo, L1, joint_legs(design, hw, "distal")[0]))
     _, a_d1 = leg_angles(design, hw, "proximal")
@@ -553,8 +572,7 @@ def _palm_right_joint(design: Design, hw: Hardware, geo: Geometry, j1: float, h0
     cuts = [exit_cuts([ex0], [bore_from(ex0, run, design=design)], design=design, z_mm=zf,
                       slot_mm=lay.slot_mm, outline=(solid + bar).slice(zf), joints=[(j1, 0.0, m.r1_mm, _reach(design, "t0"))])]
     # Mandrel slots and the pin's blind hole.
-    (_, t1max), _ = joint_ranges(design)
-    cuts.append(_mandrel_cuts(design, geo, j1, m.r1_mm, _inner_sector(t1max)))
+    cuts.append(_mandrel_cuts(design, geo, "proximal", j1))
     cuts.append(_pin_hole(design, geo, j1))
     cuts.append(_leg_slot(design, geo, j1, joint_legs(design, hw, "proximal")[0]))
     # Extensor: leaves the r1 mandrel at its bottom tangent heading to the palm centre, bends
@@ -639,6 +657,20 @@ def palm_aux_layout(design: Design, geo: Geometry) -> PalmAuxLayout:
         + M3_NUT_T_MM / 2 + 0.5)
 
 
+def constraint_channel_ends(design: Design, geo: Geometry) -> dict[str, tuple[float, float]]:
+    """Where the constraint tendon's channels end on either side of each joint (aux plane, mm), in
+    joint frames: ``palm`` and ``proximal_j1`` with J1 at the origin (palm and proximal frames),
+    ``proximal_j2`` and ``distal`` with J2 at the origin (proximal and distal frames). Between
+    these ends the line runs free past the joints' cams (:mod:`cadgen.geometry.constraint_path`)."""
+    d, rc = design.dimensions, design.mandrels.constraint_r_mm
+    x_palm = palm_aux_layout(design, geo).x_constraint - d.palm_length_mm / 2
+    _ext, (q0, q1) = _aux_lines_proximal(design, geo)
+    tie = distal_ties(design, geo)[1][0]
+    return {"palm": (float(x_palm), float(rc)), "proximal_j1": (float(q0[0]), float(q0[1])),
+            "proximal_j2": (float(q1[0] - d.proximal_length_mm), float(q1[1])),
+            "distal": (float(tie[0]), float(tie[1]))}
+
+
 def palm_flexor_limits(design: Design, geo: Geometry) -> tuple[float, float]:
     """(lowest, highest) x (palm frame, mm) the palm's flexor channel may take anywhere along its
     run from the bottom face to t0, for the right finger.
@@ -655,6 +687,18 @@ def palm_flexor_limits(design: Design, geo: Geometry) -> tuple[float, float]:
     lo = -(j1 - geo.e_palm) + geo.channel_r + design.fabrication.min_wall_mm
     hi = pa.x_anchor - M3_TAP_MM / 2 - design.fabrication.min_wall_mm - geo.channel_r
     return lo, hi
+
+
+def palm_flexor_foot(design: Design, geo: Geometry) -> tuple[float, float, float]:
+    """Where the right finger's flexor line leaves the palm's bottom face (palm frame, mm): its
+    channel's axis (tangent to t0's exit post, along model.flexor_entry) at the bottom face."""
+    d = design.dimensions
+    ex0 = flexor_exits(design, geo)["t0"]
+    p0, g0 = line_of(ex0)
+    p0 = p0 + post_shift(ex0, ex0.channel_dir, design.fabrication.channel_clearance_mm)
+    bottom = -d.palm_thickness_mm / 2 - PALM_BASE_DEPTH_MM
+    x_bottom = float(p0[0] - (p0[1] - bottom) * g0[0] / max(g0[1], 1e-6))
+    return x_bottom, bottom, geo.lay.z_flexor
 
 
 def palm_flexor_run(design: Design, geo: Geometry) -> tuple[float, float]:

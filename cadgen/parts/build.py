@@ -27,10 +27,11 @@ def layout_room(design: Design) -> LinkRoom:
     return link_room(design, joint_layout(design, load.bearing(design.fabrication.bearing)))
 
 
-def assemble(design: Design) -> Assembly:
+def assemble(design: Design, *, with_drive: bool = True) -> Assembly:
     """Choose the parts of ``design`` once and build its assembly from them (``assembly.chosen``
-    carries the choice on to the BOM)."""
-    return build_assembly(design, chosen_parts(design))
+    carries the choice on to the BOM); without ``with_drive`` only the fingers and the palm (what
+    a simulator needs: no motor, spool or bracket, and no refusal when no motor is strong enough)."""
+    return build_assembly(design, chosen_parts(design), with_drive=with_drive)
 
 
 def with_buildable_bounds(design: Design) -> Design:
