@@ -183,8 +183,9 @@ def test_prusaslicer_slices_every_written_part_and_the_plate(first_run):
     from cadgen.geometry.slicer import slice_build
 
     out, _records, _logs = first_run
-    orientation = json.loads((out / "build.json").read_text())["orientation"]
-    assert set(orientation) == {"palm", "proximal_link", "distal_link"}
+    build = json.loads((out / "build.json").read_text())
+    orientation = build["orientation"]
+    assert set(orientation) == set(build["parts"]) >= {"palm", "proximal_link", "distal_link"}
     sliced = slice_build(out, orientation)
     assert sliced["available"] is True
     for name, est in [*sliced["parts"].items(), ("plate", sliced["plate"])]:
