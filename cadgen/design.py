@@ -120,6 +120,20 @@ class Mandrels:
     r1_mm: float = spec(check=_positive, doc="proximal joint mandrel radius")
     r2_mm: float = spec(check=_positive, doc="distal joint mandrel radius")
     constraint_r_mm: float = spec(3.0, check=_positive, doc="equal radii of the passive tendon's mandrels")
+    fitted_r1_mm: float = spec(0.0, check=_non_negative,
+                               doc="groove radius of the J1 mandrel fitted (a tuning-kit part); 0 = r1_mm")
+    fitted_r2_mm: float = spec(0.0, check=_non_negative,
+                               doc="groove radius of the J2 mandrel fitted (a tuning-kit part); 0 = r2_mm")
+
+    @property
+    def fitted_r1(self) -> float:
+        """The J1 mandrel's groove radius as fitted (mm): the printed parts are built for r1_mm."""
+        return self.fitted_r1_mm if self.fitted_r1_mm > 0 else self.r1_mm
+
+    @property
+    def fitted_r2(self) -> float:
+        """The J2 mandrel's groove radius as fitted (mm)."""
+        return self.fitted_r2_mm if self.fitted_r2_mm > 0 else self.r2_mm
 
 
 @dataclass(frozen=True)
@@ -149,6 +163,8 @@ class Behaviour:
     no_snap_through: bool = spec(False, doc="also require a holding force that rises over the stroke")
     open_force_n: float = spec(1.0, check=_between(0.0, 1000.0),
                                doc="the finger must open fully while the tendon force is at most this")
+    envelop_force_margin: float = spec(0.15, check=_between(0.0, 0.9),
+                                       doc="the finger must envelop at (1 - this) x model.f_envel_n")
 
 
 @dataclass(frozen=True)
@@ -174,7 +190,11 @@ class Fabrication:
     min_wall_mm: float = spec(1.2, check=_between(0.4, 10.0), doc="minimum wall around channels, bores, pockets")
     max_boss_mm: float = spec(4.0, check=_between(0.0, 20.0), doc="how far a routing point may lie outside its bar")
     link_width_mm: float = spec(14.0, check=_between(4.0, 60.0), doc="finger width along the joint axes")
-    grip_force_n: float = spec(10.0, check=_between(0.1, 1000.0),
+    # A stated requirement the catalog's buildable motors can meet: at 2 N per finger the paper's
+    # design needs 41 N at a 4 mm spool (246 N·mm at a 1.5 safety factor), within the XL430-W250-T's
+    # 280 N·mm; 10 N would need 896 N·mm, which no row with a known case hole pattern has
+    # (docs/actuator.md).
+    grip_force_n: float = spec(2.0, check=_between(0.1, 1000.0),
                                doc="grip force per finger the tendon line and actuator are sized for")
     bearing: str = spec("MR63", doc="joint bearing catalog id")
     material: str = spec("PLA", doc="print material")
@@ -221,6 +241,42 @@ class ActuatorSettings:
                              doc="hole pattern of the bracket's robot mounting face")
 
 
+#: The approach depth choices besides a depth in mm (docs/dimensions.md, "Depth bands").
+DEPTH_CHOICES: tuple[str, ...] = ("free", "palm")
+MESH_UNITS: tuple[str, ...] = ("mm", "cm", "m", "in")
+DepthChoice = str | float  # one of DEPTH_CHOICES or a depth in mm
+
+
+def _depth_choice(v) -> str | None:
+    if isinstance(v, str):
+        return None if v in DEPTH_CHOICES else 'must be "free", "palm" or a depth in mm'
+    return None if 0.0 <= v <= 1000.0 else 'must be "free", "palm" or a depth in mm between 0 and 1000'
+
+
+@dataclass(frozen=True)
+class ObjectSettings:
+    """The object set the dimensions stage optimizes for, and how the objects must be held."""
+
+    path: str = spec("", doc='a CSV, mesh (.stl/.obj/.ply) or folder of them, relative to the template; '
+                             '"" = the paper\'s object space')
+    units: str = spec("mm", check=_one_of(*MESH_UNITS), doc="length unit of the meshes of the set")
+    depth: DepthChoice = spec("free", check=_depth_choice,
+                                doc='approach depth: "free" (anywhere), "palm" (against the palm) or mm above the palm')
+    min_depth_band_mm: float = spec(10.0, check=_between(0.0, 200.0),
+                                    doc="an object counts as enveloped over at least this band of depths")
+
+
+@dataclass(frozen=True)
+class RobotLimits:
+    """Size limits of the user's robot (0 = no limit); the dims search and the build check them."""
+
+    max_open_width_mm: float = spec(0.0, check=_between(0.0, 10000.0),
+                                    doc="largest overall width of the open fingers (outer faces, along the palm)")
+    max_length_mm: float = spec(0.0, check=_between(0.0, 10000.0),
+                                doc="largest length from the mounting face to the open fingertips")
+    max_mass_g: float = spec(0.0, check=_between(0.0, 100000.0),
+                             doc="largest mass of the gripper (printed parts and hardware, motor excluded)")
+
 # Parameter vectors used by the optimizers. The order is a contract with stored results.
 KINETIC_PARAMS: tuple[str, ...] = (
     "t0x", "t0y", "t1x", "t1y", "t2x", "t2y", "t3x", "t3y",
@@ -250,6 +306,8 @@ class Design:
     fabrication: Fabrication = Fabrication()
     parts: Parts = Parts()
     actuator: ActuatorSettings = ActuatorSettings()
+    objects: ObjectSettings = ObjectSettings()
+    robot: RobotLimits = RobotLimits()
     #: Search bounds by parameter name, as sorted (name, (low, high)) pairs so that a Design is
     #: hashable (derived geometry is cached per design); any mapping given is normalised.
     bounds: tuple[tuple[str, Vec2], ...] = ()
@@ -288,11 +346,23 @@ class Design:
             self,
             routing=Routing((x[0], x[1]), (x[2], x[3]), (x[4], x[5]), (x[6], x[7])),
             springs=Springs(x[8], x[9], x[10], x[11], x[12], x[13]),
-            mandrels=dataclasses.replace(self.mandrels, r1_mm=x[14], r2_mm=x[15]),
+            mandrels=dataclasses.replace(
+                self.mandrels, r1_mm=x[14], r2_mm=x[15],
+                # a mandrel fitted for other radii than the new ones is not this design's
+                fitted_r1_mm=self.mandrels.fitted_r1_mm if x[14] == self.mandrels.r1_mm else 0.0,
+                fitted_r2_mm=self.mandrels.fitted_r2_mm if x[15] == self.mandrels.r2_mm else 0.0),
         )
         if validate:
             check_design(new)
         return new
+
+    def as_fitted(self) -> "Design":
+        """The design the fitted mandrels make: r1 and r2 replaced by the fitted grooves' radii
+        (what the finger does; the printed bodies stay those of r1_mm / r2_mm)."""
+        m = self.mandrels
+        if m.fitted_r1 == m.r1_mm and m.fitted_r2 == m.r2_mm:
+            return self
+        return dataclasses.replace(self, mandrels=dataclasses.replace(m, r1_mm=m.fitted_r1, r2_mm=m.fitted_r2))
 
     def with_dimension_vector(self, x, *, validate: bool = True) -> "Design":
         """A copy with the six link dimensions replaced (``x`` in :data:`DIMENSION_PARAMS` order)."""
@@ -338,6 +408,8 @@ SECTIONS: dict[str, type] = {
     "fabrication": Fabrication,
     "parts": Parts,
     "actuator": ActuatorSettings,
+    "objects": ObjectSettings,
+    "robot": RobotLimits,
 }
 REQUIRED_SECTIONS = ("dimensions", "routing", "springs", "mandrels")
 
@@ -461,6 +533,12 @@ def _coerce(value: Any, typ: Any, dotted: str, where: str) -> Any:
         if not isinstance(value, str):
             raise DesignError(where, dotted, value, "must be a string")
         return value
+    if typ == "DepthChoice":
+        if isinstance(value, str):
+            return value
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise DesignError(where, dotted, value, 'must be "free", "palm" or a depth in mm')
+        return float(value)
     if typ in (Vec2, "Vec2"):
         if (not isinstance(value, list) or len(value) != 2
                 or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in value)):
@@ -602,6 +680,9 @@ def manufacturing_rounded(design: Design) -> Design:
             fields[f.name] = (tuple(_round_value(f.name, c) for c in v) if isinstance(v, tuple)
                               else _round_value(f.name, v))
         changes[section] = dataclasses.replace(value, **fields)
+    # What is made says which mandrels are fitted: the optimized ones unless others were.
+    m = changes["mandrels"]
+    changes["mandrels"] = dataclasses.replace(m, fitted_r1_mm=m.fitted_r1, fitted_r2_mm=m.fitted_r2)
     return design.replace(**changes)
 
 

@@ -26,10 +26,11 @@ class JsonRecord:
     @classmethod
     def from_json(cls, data: dict[str, Any]):
         names = [f.name for f in dataclasses.fields(cls)]
-        missing = [n for n in names if n not in data]
+        optional = {f.name for f in dataclasses.fields(cls) if f.default is not dataclasses.MISSING}
+        missing = [n for n in names if n not in data and n not in optional]
         if missing:
             raise KeyError(f"{cls.__name__}: missing keys {', '.join(missing)}")
-        return cls(**{n: data[n] for n in names})
+        return cls(**{n: data[n] for n in names if n in data})
 
     def design_json(self) -> dict[str, Any]:
         """The record as design.json shows it."""
@@ -46,6 +47,8 @@ class DimensionsResult(JsonRecord):
     method: str
     coverage_start: dict
     coverage: dict
+    objects: dict  # the set searched for: where from, the depth requirement, coverage before/after
+    limits: dict  # the robot limits and the bar-model sizes of the result
     design_toml: str
 
 
@@ -106,6 +109,7 @@ class SnapStageResult(JsonRecord):
 class SimulateResult(JsonRecord):
     checks: dict
     runs: dict
+    set_checks: dict  # objects of the set closed on at (1 - margin) x f_envel, mid-band
 
 
 @dataclass(frozen=True)
@@ -119,9 +123,12 @@ class BuildResult(JsonRecord):
     files: list
     renders: dict
     tendon: dict  # as-built flexor arms against the model (cadgen.geometry.asbuilt)
+    constraint: dict  # the coupling the routed constraint tendon holds (cadgen.geometry.constraint_path)
     orientation: dict  # print orientation per part (cadgen.geometry.orient)
     files_checked: dict  # the printable files as read back (cadgen.geometry.filecheck)
     slicing: dict | None  # the slicer's estimates, when the build sliced (cadgen.geometry.slicer)
+    limits: dict  # the robot limits and the sizes measured on the built parts
+    mandrel_kit: list = ()  # the mandrel tuning kit (cadgen.geometry.mandrel_kit), left-out entries with reasons
 
 
 @dataclass(frozen=True)

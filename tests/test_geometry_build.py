@@ -45,7 +45,9 @@ def test_every_template_builds_with_catalog_parts_and_passes_the_gate(template):
     asm = assemble(design)
     summary = gate(design, asm)
     assert summary["max_neighbour_overlap_mm3"] < 1.0
-    assert {p.name: p.quantity for p in asm.printed} == {"palm": 1, "proximal_link": 2, "distal_link": 2}
+    assert {p.name: p.quantity for p in asm.printed} == {"palm": 1, "proximal_link": 2, "distal_link": 2,
+                                                         "mandrel_j1": 2, "mandrel_j2": 2,
+                                                         "spool": 1, "motor_bracket": 1}
 
 
 def test_bearing_model_volume_is_the_annulus_prism(velo):
@@ -62,9 +64,10 @@ def test_vitamins_per_joint_and_finger(velo):
     for v in asm.vitamins:
         count[v.kind] = count.get(v.kind, 0) + v.quantity
     # 2 fingers x 2 joints; one extensor spring, tensioning screw + nut, anchor screw per finger;
-    # 2 mounting screws; 3 tendons and 2 pads per finger
-    assert count == {"bearing": 4, "pin": 4, "torsion_spring": 4, "extension_spring": 2, "screw": 6,
-                     "nut": 2, "pad": 4, "tendon": 6}
+    # 2 bracket-to-palm screws; 3 tendons and 2 pads per finger; the motor with 4 horn, 4 case
+    # and 4 robot-flange screws
+    assert count == {"bearing": 4, "pin": 4, "torsion_spring": 4, "extension_spring": 2, "screw": 6 + 12,
+                     "nut": 2, "pad": 4, "tendon": 6, "actuator": 1}
     pin = next(v for v in asm.vitamins if v.kind == "pin")
     # press depth >= max(d, 2 d - bearing width) = 3.5, then spring room 11.5, running gap 0.3,
     # the plug's 1.2 mm wall and the 2.5 mm bearing: 19.0 mm, so the 20 mm pin (press depth 4.5)
@@ -79,12 +82,24 @@ def test_constraint_and_flexor_lengths_by_hand(velo):
     paths = tendon_paths(design, asm.hardware, extension_spring(ext.part_id))
     th1, th2 = open_pose(design.model)  # 20 deg, 70 deg
     rc, L1 = design.mandrels.constraint_r_mm, design.dimensions.proximal_length_mm
-    # palm run from the anchor, wraps rc*theta on both joints, the proximal link, the distal tie
-    # bore (e_dist + 6). The anchor sits inboard of J1 by: where the extensor leaves the r1 = 2.4
-    # mandrel's slot (sqrt(cut_r^2 - r1^2)), 0.5 mm run, the 3 mm bend, then the extensor channel
-    # (0.45), the 1.2 mm wall, the M3 tap bore's radius (1.25) and the 0.3 mm margin.
+    # The palm's channel from the anchor to 0.5 mm inside the cam's slot (y = rc), the straight
+    # span past J1 to the proximal link's channel (from e_prox1 to 0.3 mm inside J2's slot, y =
+    # rc), the straight span past J2 to the distal tie bore (e_dist + 6 long, at y = h2 - boss_r
+    # where rc would put its boss proud of the inner face). The anchor sits inboard of J1 by:
+    # where the extensor leaves the r1 = 2.4 mandrel's slot (sqrt(cut_r^2 - r1^2)), 0.5 mm run,
+    # the 3 mm bend, then the extensor channel (0.45), the 1.2 mm wall, the M3 tap bore's radius
+    # (1.25) and the 0.3 mm margin. At the open pose neither span touches its cam (both lift off
+    # the cams once the joints flex: see tests/test_constraint_path.py), so each is a chord.
     anchor = math.sqrt(geo.cut_r ** 2 - 2.4 ** 2) + 0.5 + 3.0 + 0.45 + 1.2 + 1.25 + 0.3
-    hand = anchor + rc * (th1 + th2) + L1 + (geo.e_dist + 6.0)
+    exit_palm = math.sqrt(geo.cut_r ** 2 - rc ** 2) - 0.5  # inboard of J1
+    x0, x1 = geo.e_prox1, L1 - geo.cut_r + 0.3
+    y_tie = min(rc, design.dimensions.distal_thickness_mm / 2 - geo.boss_r)
+
+    def chord(a, b, t):
+        return math.hypot(b[0] * math.cos(t) - b[1] * math.sin(t) - a[0], b[0] * math.sin(t) + b[1] * math.cos(t) - a[1])
+
+    hand = ((anchor - exit_palm) + chord((-exit_palm, rc), (x0, rc), th1) + (x1 - x0)
+            + chord((x1 - L1, rc), (geo.e_dist, y_tie), th2) + (geo.e_dist + 6.0))
     assert paths["constraint"] == pytest.approx(hand, abs=1e-9)
     # flexor: 60 mm spool lead + palm channel from the bottom (y = -4.5 - 44) to t0 (y = 6) + the
     # kinetic path; straight segments alone bound the kinetic path from below
@@ -98,8 +113,20 @@ def test_constraint_and_flexor_lengths_by_hand(velo):
     chord = sum(np.linalg.norm(b - a) for a, b in ((p0, p1), (p1, p2), (p2, p3)))
     kinetic = paths["flexor"] - 60.0 - 54.5
     assert chord - 1e-9 <= kinetic <= chord + 2.0
+    # the cut flexor replaces the 60 mm stand-in lead by each finger's built run-out to its drum
+    # and the turns kept on the drum; the other tendons are cut to their path + 2 x 30 mm
     tendons = [v for v in asm.vitamins if v.kind == "tendon"]
-    assert {round(v.length_mm - 60.0, 1) for v in tendons} == {round(p, 1) for p in paths.values()}
+    sp = asm.drive.parts.spool_layout
+    on_drum = sp.turns_per_drum * 2 * math.pi * sp.line_radius_mm
+    flexors = sorted(v.length_mm for v in tendons if v.note.startswith("flexor"))
+    built = sorted(round(paths["flexor"] - 60.0 + run.length_mm() + on_drum + 60.0, 1)
+                   for run in asm.drive.layout.runouts)
+    assert flexors == built
+    others = {round(v.length_mm - 60.0, 1) for v in tendons if not v.note.startswith("flexor")}
+    assert others == {round(paths["extensor"], 1), round(paths["constraint"], 1)}
+    for run in asm.drive.layout.runouts:  # straight run + quarter bend + straight run, at least the chord
+        pts = run.path_points()
+        assert run.length_mm() >= np.linalg.norm(pts[-1] - pts[0]) - 1e-9
 
 
 def test_exits_open_round_their_posts_and_posts_solid_in_real_parts(velo):
@@ -165,17 +192,21 @@ def test_lay_flat_puts_the_largest_face_on_the_bed():
 
 def test_build_writes_every_file_and_rebuilds_byte_identical(tmp_path):
     design = load_design(VELO)
-    write_build(design, assemble(design), tmp_path / "a", renders=False)
+    summary = write_build(design, assemble(design), tmp_path / "a", renders=False)
     write_build(design, assemble(design), tmp_path / "b", renders=False)
     files = sorted(p.relative_to(tmp_path / "a") for p in (tmp_path / "a").rglob("*") if p.is_file())
-    assert [str(p) for p in files] == ["assembly.stl", "assembly_closed.glb", "assembly_open.glb", "build.json",
-                                       "cadgen-manifest.json", "plate.3mf", "stl/distal_link.stl", "stl/palm.stl",
-                                       "stl/proximal_link.stl"]
+    kit = [e["stl"] for e in summary["mandrel_kit"] if e["stl"]]
+    assert len(kit) == 8  # velo-paper: r2 + 0.5 and + 1.0 lie beyond the search bounds
+    assert [str(p) for p in files] == sorted(["assembly.stl", "assembly_closed.glb", "assembly_open.glb", "build.json",
+                                              "cadgen-manifest.json", "plate.3mf", "stl/distal_link.stl",
+                                              "stl/mandrel_j1.stl", "stl/mandrel_j2.stl", "stl/motor_bracket.stl",
+                                              "stl/palm.stl", "stl/proximal_link.stl", "stl/spool.stl", *kit])
     for rel in files:
         assert (tmp_path / "a" / rel).read_bytes() == (tmp_path / "b" / rel).read_bytes(), rel
     with zipfile.ZipFile(io.BytesIO((tmp_path / "a" / "plate.3mf").read_bytes())) as z:
         model = z.read("3D/3dmodel.model").decode()
-    assert model.count("<object ") == 5 and model.count("<item ") == 5
+    # palm, 2 proximal and 2 distal links, 2 + 2 mandrels, the spool and the motor bracket
+    assert model.count("<object ") == 11 and model.count("<item ") == 11
     xs = [float(t.split('"')[1]) for t in model.split('<vertex x=')[1:]]
     assert 0.0 <= min(xs) and max(xs) <= BED_MM
     assert not list(tmp_path.glob(".*"))  # no temporary folders left behind

@@ -87,9 +87,12 @@ def _box_opening(lo, hi) -> Opening:
 
 
 def _mandrel_slot(geo: Geometry, jx: float) -> Opening:
-    """The auxiliary plane's mandrel slot around a joint: a tendon channel opens into it."""
+    """The auxiliary plane's mandrel slot around a joint, and the pocket of the printed mandrel
+    (whose flanges wall the channel's mouth there): a tendon channel opens into them."""
     s = geo.lay.slot_mm / 2 + 0.02
-    return _zcyl_opening(jx, 0.0, geo.cut_r + 0.05, geo.lay.z_aux - s, geo.lay.z_aux + s)
+    slot = _zcyl_opening(jx, 0.0, geo.cut_r + 0.05, geo.lay.z_aux - s, geo.lay.z_aux + s)
+    pocket = _zcyl_opening(jx, 0.0, geo.lay.knuckle_r_mm + 0.2, -1e9, geo.lay.z_flexor + s)
+    return lambda p: slot(p) | pocket(p)
 
 
 def bores(design: Design, hw: Hardware) -> list[Bore]:
@@ -177,11 +180,14 @@ def bores(design: Design, hw: Hardware) -> list[Bore]:
 
 
 def check_channel_walls(design: Design, hw: Hardware, meshes: dict[str, trimesh.Trimesh],
-                        extra: list[Bore] | None = None) -> None:
+                        extra: list[Bore] | None = None, *, parts: tuple[str, ...] | None = None) -> None:
     """Every bore of :func:`bores` (and ``extra``) is empty along its centre line and enclosed by
-    at least the minimum wall, measured on the mesh."""
+    at least the minimum wall, measured on the mesh; ``parts`` limits it to those parts' bores
+    (the gate checks all)."""
     wall = design.fabrication.min_wall_mm
     for b in bores(design, hw) + list(extra or []):
+        if parts is not None and b.part not in parts:
+            continue
         mesh = meshes[b.part]
         empty = ~contains(mesh, b.centres)
         if not empty.all():

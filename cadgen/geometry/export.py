@@ -26,17 +26,20 @@ from ..errors import CadgenError, StageError
 from ..kinetics.travel import open_pose
 from ..parallel import run_jobs
 from .asbuilt import as_built, check_arms
-from .assembly import Assembly, closed_pose, placed
+from .assembly import Assembly, bodies_with_mandrels, closed_pose, placed
 from .assembly_check import (check_fingers, check_insertions, check_legs, check_nut_and_heads, check_shoulders,
                              check_tendons, insertions, measured_fits)
+from .drive_check import check_drive
 from .channels import check_channel_walls, check_exit_posts, check_palm_flexor_layout
+from .constraint_path import constraint_coupling
 from .exploded import render_exploded_finger, render_joint
 from .filecheck import check_written, clean
 from .gltf import GltfMesh, glb_bytes
 from .orient import choose, oriented, placement
+from .parts import constraint_channel_ends, geometry
 from .render import COLOURS, METAL, render_assembly, render_part
 from .slicer import slice_build
-from .validate import check_interference, check_joint_walls, check_solid
+from .validate import check_interference, check_joint_walls, check_mandrel_keys, check_mandrels_seated, check_solid
 
 #: Build plate (mm) and the gap kept between parts on it.
 BED_MM = 200.0
@@ -55,20 +58,25 @@ def gate(design: Design, assembly: Assembly, *, workers: int | None = None) -> d
     solids = {p.name: p.solid for p in assembly.printed}
     meshes = {name: check_solid(name, s) for name, s in solids.items()}
     hw = assembly.hardware
+    bodies = bodies_with_mandrels(design, assembly)
+    # Independent checks on the workers; the first failing one in this order is the error raised.
     outcomes = run_jobs([partial(_outcome, check_exit_posts, design, hw, meshes),
                          partial(_outcome, check_joint_walls, design, hw, meshes),
                          partial(_outcome, check_channel_walls, design, hw, meshes),
-                         partial(_outcome, check_interference, design, hw, solids),
+                         partial(_outcome, check_mandrels_seated, design, solids),
+                         partial(_outcome, check_mandrel_keys, design, hw),
+                         partial(_outcome, check_interference, design, hw, bodies),
                          partial(_outcome, _as_built_checked, design, assembly),
                          partial(_outcome, assembly_check, design, assembly, solids, meshes)], workers)
     for outcome in outcomes:
         if isinstance(outcome, CadgenError):
             raise outcome
-    *_walls, worst, tendon, checked = outcomes
-    return {"parts": {n: {"volume_mm3": round(s.volume(), 3), "triangles": len(meshes[n].faces)}
-                      for n, s in solids.items()},
-            "max_neighbour_overlap_mm3": round(worst, 6), "tendon": tendon,
-            "assembly_check": checked}
+    *_walls, fitted, keys, worst, tendon, checked = outcomes
+    constraint = constraint_coupling(design, constraint_channel_ends(design, geometry(design, hw)))
+    return {"constraint": constraint, "parts": {n: {"volume_mm3": round(s.volume(), 3), "triangles": len(meshes[n].faces)}
+                                                for n, s in solids.items()},
+            "max_neighbour_overlap_mm3": round(worst, 6), "mandrels_in_pockets_overlap_mm3": fitted,
+            "mandrel_key_walls_mm": keys, "tendon": tendon, "assembly_check": checked}
 
 
 def _outcome(check, *args):
@@ -88,7 +96,8 @@ def _as_built_checked(design: Design, assembly: Assembly) -> dict:
 def assembly_check(design: Design, assembly: Assembly, solids: dict, meshes: dict) -> dict:
     """The gate's assembly check (:mod:`cadgen.geometry.assembly_check`): insertion paths, legs
     seated at the assembled angle, shoulders, nut on its axis, head flush, left vs right finger
-    over the reachable range; and the fits measured on the meshes."""
+    over the reachable range; the drive under the palm (motor path, spool on the horn, case holes,
+    flexor run-out to the drum); and the fits measured on the meshes."""
     hw = assembly.hardware
     paths = insertions(design, hw, solids)
     sweep = check_insertions(paths)
@@ -97,7 +106,8 @@ def assembly_check(design: Design, assembly: Assembly, solids: dict, meshes: dic
     screws = check_nut_and_heads(design, hw, meshes)
     tendons = check_tendons(design, hw, meshes)
     fingers = check_fingers(design, assembly)
-    return {"insertions": [p.to_json() for p in paths], "max_insertion_overlap_mm3": round(sweep, 6),
+    drive = check_drive(design, assembly.drive, solids["palm"])
+    return {"drive": drive, "insertions": [p.to_json() for p in paths], "max_insertion_overlap_mm3": round(sweep, 6),
             "legs": legs, **screws, "tendon_channels_threaded": tendons, "fingers": fingers, "fits": measured_fits(design, hw, solids)}
 
 
@@ -261,7 +271,7 @@ def _render_flat_part(solid: Manifold, name: str, path: Path) -> None:
 
 
 def _render_placed(design: Design, assembly: Assembly, pose, title: str, path: Path) -> None:
-    render_assembly(placed(design, assembly, *pose), title, path)
+    render_assembly(placed(design, assembly, *pose, with_drive=True), title, path)
 
 
 def write_build_files(design: Design, assembly: Assembly, folder: Path, summary: dict, *,
@@ -279,17 +289,25 @@ def write_build_files(design: Design, assembly: Assembly, folder: Path, summary:
     flat = {p.name: clean(oriented(p.solid, orientation[p.name])) for p in assembly.printed}
     for name, solid in flat.items():
         atomic.write_bytes(tmp / "stl" / f"{name}.stl", stl_bytes([mesh_arrays(solid)]))
+    # The tuning kit's mandrels, each in its part's print orientation (they are the same shape).
+    kit_files = []
+    for entry in assembly.kit:
+        if entry.solid is not None:
+            (tmp / "stl" / "kit").mkdir(exist_ok=True)
+            atomic.write_bytes(tmp / entry.stl, stl_bytes([mesh_arrays(clean(oriented(entry.solid,
+                                                                                       orientation[entry.part])))]))
+            kit_files.append(entry.stl)
     plate = [(n, clean(s)) for n, s in plate_objects(flat, {p.name: p.quantity for p in assembly.printed})]
     atomic.write_bytes(tmp / "plate.3mf", threemf_bytes(plate))
     th_open, th_closed = open_pose(design.model), closed_pose(design)
-    at_open = placed(design, assembly, *th_open)
+    at_open = placed(design, assembly, *th_open, with_drive=True)
     atomic.write_bytes(tmp / "assembly.stl", stl_bytes([mesh_arrays(clean(s)) for _, s in at_open]))
-    files = ["stl/" + f"{n}.stl" for n in flat] + ["plate.3mf", "assembly.stl"]
+    files = ["stl/" + f"{n}.stl" for n in flat] + kit_files + ["plate.3mf", "assembly.stl"]
     # Read every printable file back: what a user gets must pass, not only the solids.
     checked = check_written(tmp, [f for f in files if f.endswith(".stl")], "plate.3mf",
                             one_body={"assembly.stl": False})
     for label, pose in (("open", th_open), ("closed", th_closed)):
-        atomic.write_bytes(tmp / f"assembly_{label}.glb", assembly_glb(placed(design, assembly, *pose)))
+        atomic.write_bytes(tmp / f"assembly_{label}.glb", assembly_glb(placed(design, assembly, *pose, with_drive=True)))
         files.append(f"assembly_{label}.glb")
     if renders is True:
         jobs = render_jobs(design, assembly, tmp)
@@ -303,6 +321,7 @@ def write_build_files(design: Design, assembly: Assembly, folder: Path, summary:
     sliced = slice_build(tmp, print_info) if slice_parts else None
     summary = {"design": design.name, **summary, "files": files, "files_checked": checked,
                "orientation": print_info, **({"slicing": sliced} if sliced is not None else {}),
+               "mandrel_kit": [e.to_json() for e in assembly.kit],
                "vitamins": [[v.kind, v.part_id, v.quantity, v.length_mm, v.note] for v in assembly.vitamins]}
     atomic.write_text(tmp / "build.json", json.dumps(summary, indent=1, sort_keys=True) + "\n")
     return summary

@@ -246,7 +246,8 @@ def coverage_blocks(ctx) -> list[Block]:
                      f"{h['enveloped']}/{h['total']}"])
     r = dim.result
     return [
-        Block("h2", "Which objects it envelops"),
+        Block("h3", "The paper's object space and household objects"),
+        Block("p", "Counted as in the paper: enveloped at any single approach depth (no depth band required)."),
         Block("p", (f"Dimensional optimization ({dim.evaluations} evaluations, {dim.method}) chose "
                     f"palm {r['L0']:.1f} × {r['w0']:.1f} mm, proximal {r['L1']:.1f} × {r['w1']:.1f} mm, "
                     f"distal {r['L2']:.1f} × {r['w2']:.1f} mm (length × thickness).")),
@@ -289,17 +290,6 @@ def design_blocks(ctx) -> list[Block]:
                                         f"{sp.torque_kept_pct:.0f} % (the part admits {sp.torque_admitted_pct:.0f} %)"]
                                        for sp in springs])))
     return blocks
-
-
-def actuator_blocks(ctx) -> list[Block]:
-    act = ctx.results["bom"].document.get("actuator")
-    if not act:
-        return []
-    return [Block("h2", "Actuator"),
-            Block("p", (f"The flexor travels {fmt(act.get('travel_max_mm'))} mm from open to closed; squeezing "
-                        f"{fmt(act.get('grip_force_n'))} N per finger needs {fmt(act.get('tendon_force_squeezing_n'))} N "
-                        f"per tendon while pulling in ({fmt(act.get('tendon_force_holding_n'))} N to hold), "
-                        f"{fmt(act.get('spool_force_n'))} N on one spool driving both fingers."))]
 
 
 # ---- building it -------------------------------------------------------------------------------
