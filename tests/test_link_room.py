@@ -13,11 +13,12 @@ import pytest
 from cadgen.design import KINETIC_PARAMS, load_design
 from cadgen.dimensions.problem import apply_dimensions, dimension_bounds, dimension_violation
 from cadgen.errors import StageError
-from cadgen.geometry.assembly import routing_bounds
+from cadgen.geometry.assembly import bodies_with_mandrels, routing_bounds
 from cadgen.geometry.channels import check_channel_walls, check_exit_posts, check_palm_flexor_layout
 from cadgen.geometry.exits import FLANGE_MM, exits
 from cadgen.geometry.link_room import base_clearance_mm, max_r1_for_pocket_mm, pocket_clearance_mm
-from cadgen.geometry.parts import palm
+from cadgen.geometry.mandrel import radius_limits
+from cadgen.geometry.parts import geometry, palm
 from cadgen.geometry.validate import check_interference, check_joint_walls, check_solid, to_trimesh
 from cadgen.kinetics.cost import design_lengths
 from cadgen.kinetics.spans import joint_samples, post_gap_violation
@@ -70,8 +71,10 @@ def test_kinetic_search_keeps_r1_to_what_the_pocket_allows():
     hi = routing_bounds(thin, hardware_for(thin))["r1"][1]
     assert hi == pytest.approx(max_r1_for_pocket_mm(room, 5.53))
     assert 2.0 < hi < 2.74
-    # A thick palm leaves r1 to the mandrel slot alone.
-    assert routing_bounds(DEFAULT, hardware_for(DEFAULT))["r1"][1] == pytest.approx(room.r1_layout_max_mm)
+    # A thick palm leaves r1 to what the printed J1 mandrel and the slot can carry.
+    thick_hw = hardware_for(DEFAULT)
+    carried = min(layout_room(DEFAULT).r1_layout_max_mm, radius_limits(DEFAULT, geometry(DEFAULT, thick_hw))["r1"][1])
+    assert routing_bounds(DEFAULT, thick_hw)["r1"][1] == pytest.approx(carried)
 
 
 @pytest.mark.parametrize("w1, ok", [(8.0, True), (13.0, False)])
@@ -116,7 +119,7 @@ def test_sample_of_accepted_dimensions_builds():
         box = default_bounds(d)
         v = [min(max(val, box[n][0]), box[n][1]) for n, val in zip(KINETIC_PARAMS, d.kinetic_vector())]
         d = d.with_kinetic_vector(v)
-        assembly = assemble(d)
+        assembly = assemble(d, with_drive=False)  # the fingers; which motor can pull them is not a layout rule
         hw = assembly.hardware
         check_palm_flexor_layout(d, hw)
         solids = {p.name: p.solid for p in assembly.printed}
@@ -124,7 +127,7 @@ def test_sample_of_accepted_dimensions_builds():
         check_exit_posts(d, hw, meshes)
         check_joint_walls(d, hw, meshes)
         check_channel_walls(d, hw, meshes)
-        assert check_interference(d, hw, solids) < 1.0
+        assert check_interference(d, hw, bodies_with_mandrels(d, assembly)) < 1.0
 
 
 # The fixture run's kinetic result before the post rule: t2's and t3's posts met at theta2 = 90 deg.
