@@ -1,7 +1,8 @@
 """Independent check of the as-built flexor arms on the *written* STLs of a build folder.
 
 Usage: python bench/asbuilt_check.py BUILD_DIR TEMPLATE
-Reads stl/<part>.stl with trimesh (not the in-memory solids), undoes each part's print
+Reads stl/<part>.stl with trimesh (not the in-memory solids), and the fitted mandrels'
+stl/mandrel_j1.stl, stl/mandrel_j2.stl placed at their joints, undoes each part's print
 orientation from build.json (rotation, translation), cuts the meshes at the flexor plane with
 trimesh's own plane section, grows the loops by half the line's diameter and runs the taut-line
 search at every pose of both pose sets; compares the arms with build.json's and the model's, and
@@ -68,10 +69,19 @@ def main() -> None:
     t = build["tendon"]
     z = t["flexor_plane_z_mm"]
     r = design.fabrication.tendon_diameter_mm / 2
+    # The fitted mandrels (their own STLs) sit in their bodies' pockets at the joints: at J1 in the
+    # palm, at J2 in the proximal link; the line wraps them, so they join those bodies' sections.
+    d = design.dimensions
+    mandrels = {"palm": ("mandrel_j1", d.palm_length_mm / 2), "proximal_link": ("mandrel_j2", d.proximal_length_mm)}
     polys = {}
     for name in PARTS:
         info = build["orientation"][name]
-        polys[name] = grow(part_section(out / info["stl"], info["rotation"], info["translation_mm"], z), r)
+        section = part_section(out / info["stl"], info["rotation"], info["translation_mm"], z)
+        if name in mandrels and mandrels[name][0] in build["orientation"]:
+            m_name, jx = mandrels[name]
+            m = build["orientation"][m_name]
+            section = section + part_section(out / m["stl"], m["rotation"], m["translation_mm"], z).translate((jx, 0.0))
+        polys[name] = grow(section, r)
     start, end, v0, v1 = (np.array(p) for p in t["line_ends"])
     sections = Sections(polygons=polys, start=start, end=end, via_palm=v0, via_proximal=v1)
     ps = pose_set(design.model)
