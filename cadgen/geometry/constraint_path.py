@@ -37,16 +37,20 @@ BISECT_STEPS = 40
 SCAN_THETA2_RAD = np.radians(np.arange(-90.0, 135.0 + 1e-9, 1.0))
 
 
-def _rot(p, theta: float) -> tuple[float, float]:
-    c, s = math.cos(theta), math.sin(theta)
-    return p[0] * c - p[1] * s, p[0] * s + p[1] * c
+def _lengths(a, b_local, theta, r_mm: float) -> np.ndarray:
+    """Lengths (mm) of the free span of :func:`span` at each angle of the array ``theta``."""
+    theta = np.asarray(theta, dtype=float)
+    c, s = np.cos(theta), np.sin(theta)
+    bx, by = b_local[0] * c - b_local[1] * s, b_local[0] * s + b_local[1] * c
+    return string_past_disc(a[0], a[1], bx, by, 0.0, 0.0, r_mm).length
 
 
 def span(a, b_local, theta: float, r_mm: float):
     """The free span from ``a`` (fixed body, joint at the origin) to ``b_local`` (moving body's
     frame, turned by ``theta``) past the joint's cam of radius ``r_mm`` on the line's right:
     (length mm, arm mm, wrapped)."""
-    bx, by = _rot(b_local, theta)
+    c, s = math.cos(theta), math.sin(theta)
+    bx, by = b_local[0] * c - b_local[1] * s, b_local[0] * s + b_local[1] * c
     seg = string_past_disc(a[0], a[1], bx, by, 0.0, 0.0, r_mm)
     return float(seg.length), float(seg.arm), bool(seg.wrapped)
 
@@ -56,30 +60,28 @@ def taut_set(ends: dict, rc_mm: float, theta1: np.ndarray, open_theta: tuple[flo
     joint frames, ``palm`` (J1 at the origin, palm frame), ``proximal_j1`` (J1 at the origin,
     proximal frame), ``proximal_j2`` (J2 at the origin, proximal frame), ``distal`` (J2 at the
     origin, distal frame)."""
-    def length(t1: float, t2: float) -> float:
-        return (span(ends["palm"], ends["proximal_j1"], t1, rc_mm)[0]
-                + span(ends["proximal_j2"], ends["distal"], t2, rc_mm)[0])
-
-    cut = length(*open_theta)
+    j1 = (ends["palm"], ends["proximal_j1"])
+    j2 = (ends["proximal_j2"], ends["distal"])
+    cut = span(*j1, open_theta[0], rc_mm)[0] + span(*j2, open_theta[1], rc_mm)[0]
     rows = []
     for t1 in theta1:
-        # The first crossing from slack-free (longer than the cut) to slack along the scan.
-        f = [length(t1, float(t2)) - cut for t2 in SCAN_THETA2_RAD]
+        l1, arm1, wrap1 = span(*j1, t1, rc_mm)
+        # Slack (< 0) or stretched (> 0) against the cut along the theta2 scan; the taut theta2 is
+        # the first crossing from stretched to slack, refined by bisection.
+        f = l1 + _lengths(*j2, SCAN_THETA2_RAD, rc_mm) - cut
         t2 = None
-        k = next((i for i in range(len(f) - 1) if f[i] > 0.0 >= f[i + 1]), None)
-        if k is not None:
-            lo, hi, f_lo = float(SCAN_THETA2_RAD[k]), float(SCAN_THETA2_RAD[k + 1]), f[k]
+        k = np.flatnonzero((f[:-1] > 0.0) & (f[1:] <= 0.0))
+        if len(k):
+            k = int(k[0])
+            lo, hi = float(SCAN_THETA2_RAD[k]), float(SCAN_THETA2_RAD[k + 1])
             for _ in range(BISECT_STEPS):
                 mid = (lo + hi) / 2
-                f_mid = length(t1, mid) - cut
-                if (f_mid > 0.0) == (f_lo > 0.0):
-                    lo, f_lo = mid, f_mid
+                if l1 + span(*j2, mid, rc_mm)[0] - cut > 0.0:
+                    lo = mid
                 else:
                     hi = mid
             t2 = (lo + hi) / 2
-        ideal = math.pi / 2 - t1
-        _l1, arm1, wrap1 = span(ends["palm"], ends["proximal_j1"], t1, rc_mm)
-        _l2, arm2, wrap2 = span(ends["proximal_j2"], ends["distal"], ideal, rc_mm)
+        _l2, arm2, wrap2 = span(*j2, math.pi / 2 - t1, rc_mm)
         rows.append({"theta1_deg": round(math.degrees(t1), 6),
                      "taut_theta2_deg": None if t2 is None else round(math.degrees(t2), 6),
                      "sum_deg": None if t2 is None else round(math.degrees(t1 + t2), 6),
