@@ -10,6 +10,7 @@ from pathlib import Path
 import click
 
 from ..design import load_design
+from ..report.blocks import fmt
 from ..simexport.files import write_sim_files
 from ..simexport.stage import verify_stage
 from ..simexport.verify import VerifyResult, run_verify
@@ -20,13 +21,8 @@ COLUMNS = (("closing_onset_n", "onset N"), ("parallel_error_deg", "par. err deg"
 
 
 def _cell(v) -> str:
-    if v is None:
-        return "-"
-    if isinstance(v, bool):
-        return "yes" if v else "no"
-    if isinstance(v, float):
-        return f"{v:.3g}"
-    return str(v)
+    """A figure of the terminal table: 3 significant digits, yes/no, - for unknown."""
+    return fmt(v, 3, none="-")
 
 
 @click.command("verify")

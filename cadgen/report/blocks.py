@@ -41,10 +41,10 @@ class Block:
     content: object
 
 
-def fmt(v, digits: int = 4) -> str:
-    """A cell value as the report prints it (4 significant digits, yes/no, — for unknown)."""
+def fmt(v, digits: int = 4, none: str = "—") -> str:
+    """A cell value as the report prints it (4 significant digits, yes/no, ``none`` for unknown)."""
     if v is None:
-        return "—"
+        return none
     if isinstance(v, bool):
         return "yes" if v else "no"
     if isinstance(v, float):
