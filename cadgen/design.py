@@ -239,6 +239,8 @@ class ActuatorSettings:
     spool_radius_max_mm: float = spec(15.0, check=_between(0.5, 100.0), doc="largest spool radius (line centre)")
     robot_flange: str = spec("ISO9409-1-50-4-M6", check=_one_of(*ROBOT_FLANGES),
                              doc="hole pattern of the bracket's robot mounting face")
+    idler_bearing: str = spec("auto", check=_non_empty,
+                              doc='"auto" or a flanged catalog bearing id: the idlers at the flexors\' run-out bends')
 
 
 #: The approach depth choices besides a depth in mm (docs/dimensions.md, "Depth bands").

@@ -18,15 +18,27 @@ Enveloping: the kinetic model closes the fingers round an object with the flexor
 ``model.f_envel_n`` (its enveloping force level, tendon sliding towards the motor); the motor must
 reach that tension in both flexors at any pose of the stroke.
 
-The one requirement at the spool is the larger of the two: ``spool_force_n`` = max(2 x squeezing
-tendon force at the grip, 2 x f_envel), and ``governs`` says which one it is. The actuator
-selection, the spool, the BOM and the report all read this one record.
+Run-out: these tensions are taken at t0's side (the palm). From the palm's bottom face each line
+turns into its drum's plane over an idler of two ball bearings
+(:mod:`cadgen.catalog.idler`), whose rolling friction raises the tension by ``runout_factor``
+on the way to the drum; the wrap is bounded by the largest a line leaving along
+-``model.flexor_entry`` can have to reach a horizontal line (pi/2 + asin |entry_x|; the built
+wrap is checked against it in :mod:`cadgen.geometry.drive_check`).
+
+The one requirement at the spool is the larger of the two, times the run-out's factor:
+``spool_force_n`` = runout_factor x max(2 x squeezing tendon force at the grip, 2 x f_envel),
+and ``governs`` says which one it is. The actuator selection, the spool, the BOM and the report
+all read this one record.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
+from ..catalog.idler import (BEARINGS_PER_IDLER, ROLLING_FRICTION_MU, ROLLING_FRICTION_SOURCE,
+                             idler_line_radius_mm, idler_tension_factor, select_idler_bearing)
 from ..design import Design
 from ..errors import CadgenError
 from ..kinetics.cost import design_lengths
@@ -81,8 +93,10 @@ def actuator_requirements(design: Design, grip_force_n: float) -> dict:
             if ok:
                 worst[regime] = max(worst[regime], float(f))
         per_pose.append(row)
-    grip_spool = 2 * worst["squeezing"]
-    envelop_spool = 2 * design.model.f_envel_n
+    runout = runout_loss(design)
+    k = runout["factor"]
+    grip_spool = 2 * worst["squeezing"] * k
+    envelop_spool = 2 * design.model.f_envel_n * k
     return {
         "grip_force_n": grip_force_n,
         "open_flexor_length_mm": open_len,
@@ -95,24 +109,54 @@ def actuator_requirements(design: Design, grip_force_n: float) -> dict:
         "spool_force_grip_n": grip_spool,
         "spool_force_enveloping_n": envelop_spool,
         "spool_force_n": max(grip_spool, envelop_spool),
+        "spool_force_at_palm_n": max(grip_spool, envelop_spool) / k,
+        "runout_factor": k,
+        "runout": runout,
         "governs": "grip" if grip_spool >= envelop_spool else "enveloping",
         "fingertip_poses": per_pose,
         "notes": ("per finger; both flexors on one spool: spool travel = travel_max_mm, spool force ="
-                  " the larger of 2 x tendon_force_squeezing_n (the grip) and 2 x"
-                  " enveloping_tendon_force_n (model.f_envel_n); poses with no equilibrium (tendon or"
+                  " runout_factor x the larger of 2 x tendon_force_squeezing_n (the grip) and 2 x"
+                  " enveloping_tendon_force_n (model.f_envel_n), the tensions at t0's side raised by the"
+                  " run-out's idler on the way to the drum; poses with no equilibrium (tendon or"
                   " constraint pushing) are null and left out of the maximum"),
     }
 
 
+def runout_wrap_max_rad(design: Design) -> float:
+    """The largest wrap a line leaving the palm along -``model.flexor_entry`` can take on its idler
+    to run horizontally to the drum: the angle between that direction and a horizontal one is at
+    most pi/2 + asin |entry_x| (rad)."""
+    ex, ey = design.model.flexor_entry
+    return math.pi / 2 + math.asin(min(1.0, abs(ex) / math.hypot(ex, ey)))
+
+
+def runout_loss(design: Design) -> dict:
+    """The run-out's idler and its tension factor drum / palm (see the module; CadgenError in one
+    line when no catalog bearing makes an idler for this line)."""
+    fab = design.fabrication
+    try:
+        b = select_idler_bearing(line_diameter_mm=fab.tendon_diameter_mm, min_bend_radius_mm=fab.min_bend_radius_mm,
+                                 part=design.actuator.idler_bearing)
+    except CadgenError as exc:
+        raise CadgenError(f"{design.source}: actuator.idler_bearing = {design.actuator.idler_bearing!r}: {exc}") from None
+    r = idler_line_radius_mm(b, fab.tendon_diameter_mm)
+    wrap = runout_wrap_max_rad(design)
+    return {"kind": "idler", "bearing": b.part_id, "bearings_per_idler": BEARINGS_PER_IDLER,
+            "line_radius_mm": r, "bore_mm": b.bore_mm, "wrap_max_deg": math.degrees(wrap),
+            "rolling_friction_mu": ROLLING_FRICTION_MU, "source": ROLLING_FRICTION_SOURCE,
+            "factor": idler_tension_factor(bore_mm=b.bore_mm, line_radius_mm=r, wrap_rad=wrap)}
+
+
 def holdable_grip_n(design: Design, spool_force_n: float, *, tol_n: float = 1e-3) -> float:
     """The largest grip force per finger (N) whose squeezing spool force (2 x tendon force while
-    pulling in) stays within ``spool_force_n``; 0 when not even a vanishing grip does.
+    pulling in, times the run-out's factor) stays within ``spool_force_n``; 0 when not even a
+    vanishing grip does.
 
     The squeezing force is affine in the grip at each fingertip pose and the requirement is their
     maximum, so it rises with the grip: bisection on [0, 1000 N] (the grip field's upper limit).
     """
     def needs(grip: float) -> float:
-        return 2 * actuator_requirements(design, grip)["tendon_force_squeezing_n"]
+        return actuator_requirements(design, grip)["spool_force_grip_n"]
 
     lo, hi = 0.0, 1000.0
     if needs(max(tol_n, 1e-6)) > spool_force_n:
