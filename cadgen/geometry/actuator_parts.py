@@ -8,12 +8,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from manifold3d import Manifold
+from manifold3d import Manifold, OpType
 
 from ..catalog.actuator_select import ActuatorChoice, select_actuator
 from ..design import Design
 from .drive import DriveLayout, drive_layout, palm_side
-from .motor_mount import MountLayout, motor_mount, mount_layout
+from .features import circle, prism
+from .motor_mount import MountLayout, motor_mount, motor_plate_holes, mount_layout
 from .parts import Geometry
 from .spool import SpoolLayout, spool, spool_layout
 
@@ -85,6 +86,10 @@ def drive_for(design: Design, geo: Geometry, choice: ActuatorChoice, travel_mm: 
     """The chosen actuator's parts placed under the palm, the bracket whole in the palm frame."""
     parts = parts_for_choice(design, choice, travel_mm)
     layout = drive_layout(design, geo, parts.spool_layout, horn_protrusion_mm=choice.actuator.horn_protrusion_mm)
-    extra, cuts = palm_side(layout, plate_mm=parts.mount_layout.plate_mm)
-    bracket = (parts.mount.transform(layout.body_to_palm()) + extra) - cuts
+    mt = parts.mount_layout
+    extra, cuts = palm_side(layout, plate_mm=mt.plate_mm)
+    # the motor plate's holes go through whatever of the palm side lies in the plate too
+    holes = Manifold.batch_boolean([prism(circle(x, y, dia / 2), -0.1, mt.plate_mm + 0.1)
+                                    for x, y, dia in motor_plate_holes(mt)], OpType.Add)
+    bracket = (parts.mount.transform(layout.body_to_palm()) + extra) - cuts - holes.transform(layout.body_to_palm())
     return Drive(parts=parts, layout=layout, bracket=bracket)

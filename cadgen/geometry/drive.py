@@ -15,13 +15,14 @@ stand outside the case's width and are driven from below past it.
   spool's hub): the spool stands beside the palm's flexor exits, in open air, reachable for the
   tie-off and for the horn screws from above.
 * **Flexor run-out**: each flexor leaves the palm's bottom face where the palm's channel ends,
-  travelling along -``model.flexor_entry``; it runs on straight, turns through a bend of radius
-  ``fabrication.min_bend_radius_mm`` (line centre) into the horizontal plane of its drum's
-  middle, and runs straight to its tangent point on the drum. Both lines have the drum on the same
-  side (left of the line's travel, seen from +y), so one sense of rotation winds both. The
-  straight run and the bend are a bore in a lug hanging from the top plate; from the lug to the
-  drum the line runs free. The right finger's flexor winds on the lower drum, the left one's on
-  the upper drum.
+  travelling along -``model.flexor_entry``, through a bore in the top plate; it runs on straight
+  down to an **idler** (:mod:`cadgen.geometry.idler`: two flanged ball bearings on a pin in a
+  clevis hanging from the top plate), wraps it at the idler's line radius (outer ring + half the
+  line, at least ``fabrication.min_bend_radius_mm``) into the horizontal plane of its drum's
+  middle, and runs straight to its tangent point on the drum. The line leaves the bore tangent to
+  the idler and the idler tangent to the drum. Both lines have the drum on the same side (left of
+  the line's travel, seen from +y), so one sense of rotation winds both. The right finger's
+  flexor winds on the lower drum, the left one's on the upper drum.
 """
 
 from __future__ import annotations
@@ -32,10 +33,14 @@ from dataclasses import dataclass
 import numpy as np
 from manifold3d import Manifold, OpType
 
+from ..catalog import load
+from ..catalog.idler import idler_line_radius_mm
 from ..design import Design
 from ..errors import StageError
+from ..kinetics.actuator import runout_loss
 from . import features as f
 from .fasteners import head_diameter_mm
+from .idler import IdlerLayout, clevis, clevis_reach_mm, idler_layout
 from .layout import PALM_BASE_DEPTH_MM
 from .parts import MOUNT_HOLE_INSET_MM, M3_CLEAR_MM, Geometry, palm_flexor_foot
 from .spool import POST_H_MM, SpoolLayout
@@ -44,9 +49,9 @@ from .spool import POST_H_MM, SpoolLayout
 TOP_PLATE_MM = 4.0
 #: Free height above the spool's post for tying off (mm).
 TIE_ROOM_MM = 8.0
-#: Straight bore after the bend before the line leaves its lug (mm).
+#: Least straight run from the idler to the drum's tangent point (mm).
 LUG_RUN_MM = 1.5
-#: Clearance kept in the horizontal plane between a lug and the spool's largest radius (mm).
+#: Clearance kept in the horizontal plane between an idler's clevis and the spool's largest radius (mm).
 LUG_SPOOL_GAP_MM = 1.0
 #: Arc segments of a bend's bore.
 BEND_SEGMENTS = 16
@@ -69,7 +74,7 @@ class FlexorRunout:
     direction_out: tuple[float, float, float]
 
     def guided_points(self) -> list[np.ndarray]:
-        """Points along the bored part (foot, straight run, bend) at the line's centre."""
+        """Points along the line's centre from the foot down to the idler and round it."""
         p0, b0, c = (np.array(v) for v in (self.foot, self.bend_start, self.bend_centre))
         u, w = np.array(self.direction_in), _unit(c - b0)
         th = math.radians(self.bend_angle_deg)
@@ -80,6 +85,16 @@ class FlexorRunout:
     def path_points(self) -> list[np.ndarray]:
         """The line's centre from the foot to the tangent point on the drum."""
         return [*self.guided_points(), np.array(self.tangent)]
+
+    def arc_points(self) -> list[np.ndarray]:
+        """The points of the line's wrap round the idler (bend start to bend end)."""
+        pts = self.guided_points()
+        return pts[1:] if np.linalg.norm(np.array(self.bend_start) - np.array(self.foot)) > 1e-6 else pts
+
+    @property
+    def towards(self) -> np.ndarray:
+        """Unit vector from the incoming line to the bend's centre (in the bend plane)."""
+        return _unit(np.array(self.bend_centre) - np.array(self.bend_start))
 
     def length_mm(self) -> float:
         pts = self.path_points()
@@ -102,9 +117,9 @@ class DriveLayout:
     pillar_x: float
     pillar_half_mm: float
     top_plate_half_z: float
-    lug_radius_mm: float
     channel_r_mm: float
     runouts: tuple[FlexorRunout, FlexorRunout]
+    idlers: tuple[IdlerLayout, IdlerLayout]
 
     def body_to_palm(self) -> list[list[float]]:
         """3x4 affine map from the actuator's body frame to the palm frame."""
@@ -117,7 +132,7 @@ class DriveLayout:
     def to_json(self) -> dict:
         return {"palm_bottom_y_mm": round(self.palm_bottom_y, 3), "case_face_y_mm": round(self.case_face_y, 3),
                 "horn_face_y_mm": round(self.horn_face_y, 3), "axis_xz_mm": [0.0, round(self.axis_z, 3)],
-                "flexors": [r.to_json() for r in self.runouts]}
+                "flexors": [r.to_json() for r in self.runouts], "idlers": [i.to_json() for i in self.idlers]}
 
 
 def _unit(v) -> np.ndarray:
@@ -186,48 +201,59 @@ def runout(*, finger: str, drum: str, foot, down, axis_xz, line_radius_mm: float
 
 
 def drive_layout(design: Design, geo: Geometry, spool: SpoolLayout, *, horn_protrusion_mm: float) -> DriveLayout:
-    """Place the motor, spool and both flexor run-outs under the palm (module)."""
+    """Place the motor, spool, both flexor run-outs and their idlers under the palm (module)."""
     d, fab = design.dimensions, design.fabrication
     bottom = -d.palm_thickness_mm / 2 - PALM_BASE_DEPTH_MM
     horn_y = bottom - TOP_PLATE_MM - TIE_ROOM_MM - POST_H_MM - spool.height_mm
-    lug_r = geo.channel_r + 2 * fab.min_wall_mm
-    bend_r = fab.min_bend_radius_mm
+    # the idler's bearing is the one the actuator requirement's run-out loss was computed for
+    bearing = load.bearing(runout_loss(design)["bearing"])
+    bend_r = idler_line_radius_mm(bearing, fab.tendon_diameter_mm)
     right = np.array(palm_flexor_foot(design, geo))
     left = np.array([-right[0], right[1], -right[2]])  # the left finger: 180 deg about y
     spool_r = max(spool.hub_radius_mm, spool.flange_radius_mm) + fab.running_clearance_mm
-    reach = spool_r + LUG_SPOOL_GAP_MM + lug_r + bend_r + LUG_RUN_MM
+
+    def idler_at(finger: str, run: FlexorRunout) -> IdlerLayout:
+        return idler_layout(finger=finger, bearing=bearing, centre=run.bend_centre, incoming=run.direction_in,
+                            towards=run.towards, line_radius_mm=bend_r, top_y_mm=bottom - TOP_PLATE_MM,
+                            running_clearance_mm=fab.running_clearance_mm,
+                            press_clearance_mm=fab.press_clearance_mm, min_wall_mm=fab.min_wall_mm)
+
+    clevis_reach = clevis_reach_mm(bearing, line_radius_mm=bend_r, running_clearance_mm=fab.running_clearance_mm,
+                                   press_clearance_mm=fab.press_clearance_mm, min_wall_mm=fab.min_wall_mm)
+    reach = spool_r + LUG_SPOOL_GAP_MM + clevis_reach + LUG_RUN_MM
     axis_z = -(reach + abs(right[2]))
     entry = _unit([*design.model.flexor_entry, 0.0])
     (l0, l1), (u0, u1) = spool.drum_z_mm
-    runs = []
+    runs, idlers = [], []
     for finger, foot, down, drum, (z0, z1) in (("right", right, -entry, "lower", (l0, l1)),
                                                 ("left", left, -entry * np.array([-1.0, 1.0, 1.0]), "upper",
                                                  (u0, u1))):
-        runs.append(runout(finger=finger, drum=drum, foot=foot, down=down, axis_xz=(0.0, axis_z),
-                           line_radius_mm=spool.line_radius_mm, drum_y=horn_y + (z0 + z1) / 2,
-                           bend_radius_mm=bend_r))
+        run = runout(finger=finger, drum=drum, foot=foot, down=down, axis_xz=(0.0, axis_z),
+                     line_radius_mm=spool.line_radius_mm, drum_y=horn_y + (z0 + z1) / 2, bend_radius_mm=bend_r)
+        runs.append(run)
+        idlers.append(idler_at(finger, run))
     j1 = d.palm_length_mm / 2
     pillar_x = j1 + geo.lay.knuckle_r_mm - MOUNT_HOLE_INSET_MM
     pillar_half = head_diameter_mm("M3") / 2 + fab.running_clearance_mm + fab.min_wall_mm + 0.5
-    half_z = max(pillar_half, abs(right[2]) + lug_r + 0.5)
+    lug_r = geo.channel_r + 2 * fab.min_wall_mm
+    half_z = max(pillar_half, abs(right[2]) + lug_r + 0.5, *(_clevis_half_z(i) + 0.5 for i in idlers))
     return DriveLayout(palm_bottom_y=bottom, case_face_y=horn_y - horn_protrusion_mm, horn_face_y=horn_y,
                        axis_z=axis_z, pillar_x=pillar_x, pillar_half_mm=pillar_half, top_plate_half_z=half_z,
-                       lug_radius_mm=lug_r, channel_r_mm=geo.channel_r, runouts=tuple(runs))
+                       channel_r_mm=geo.channel_r, runouts=tuple(runs), idlers=tuple(idlers))
 
 
-def _chain(points, r: float, capsules: bool) -> Manifold:
-    parts = []
-    for a, b in zip(points, points[1:]):
-        if np.linalg.norm(b - a) < 1e-6:
-            continue
-        parts.append(f.capsule(a, b, r) if capsules else f.rod(a, b, r))
-    return Manifold.batch_boolean(parts, OpType.Add)
+def _clevis_half_z(lay: IdlerLayout) -> float:
+    """Largest |z| of the clevis's top (where it meets the top plate), palm frame."""
+    c, x, z = (np.array(v) for v in (lay.centre, lay.x_dir, lay.z_dir))
+    half = lay.gap_half_mm + lay.cheek_mm
+    return max(abs(float((c + a * lay.cheek_radius_mm * x + b * half * z)[2])) for a in (-1, 1) for b in (-1, 1))
 
 
 def palm_side(layout: DriveLayout, *, plate_mm: float) -> tuple[Manifold, Manifold]:
-    """(solid, cuts) the bracket gains in the palm frame: the top plate under the palm, the two
-    pillars down to the motor plate with the mounting screws' counterbores, a slab joining the
-    pillars to the motor plate, and the flexor lugs with their bores."""
+    """(solid, cuts) the bracket gains in the palm frame: the top plate under the palm with the
+    flexors' bores, the two pillars down to the motor plate with the mounting screws'
+    counterbores, a slab joining the pillars to the motor plate, and the idlers' clevises with
+    their pin holes."""
     L = layout
     yb, yf = L.palm_bottom_y, L.case_face_y
     ph, hz = L.pillar_half_mm, L.top_plate_half_z
@@ -241,16 +267,14 @@ def palm_side(layout: DriveLayout, *, plate_mm: float) -> tuple[Manifold, Manifo
         # counterbore from below up to the top plate: the screw's head bears on TOP_PLATE_MM
         head_r = head_diameter_mm("M3") / 2 + 0.3
         cuts.append(f.rod((x, yf - 0.1, 0.0), (x, yb - TOP_PLATE_MM, 0.0), head_r))
-    for run in L.runouts:
-        pts = run.guided_points()
-        h = np.array(run.direction_out)
-        end = pts[-1] + h * LUG_RUN_MM
+    for run, idler in zip(L.runouts, L.idlers):
         u = np.array(run.direction_in)
-        top = np.array(run.foot) - u * TOP_PLATE_MM
-        b0 = np.array(run.bend_start)
-        solids.append(f.rod(top, b0 + u * 0.01, L.lug_radius_mm))
-        solids.append(_chain([*pts[1:], end], L.lug_radius_mm, capsules=True))
-        cuts.append(_chain([top, b0, *pts[1:], end + h * (L.lug_radius_mm + 1.0)], L.channel_r_mm, capsules=True))
+        foot = np.array(run.foot)
+        # the line's bore through the top plate, straight on from the palm's channel
+        cuts.append(f.rod(foot - u * 1.0, foot + u * (TOP_PLATE_MM + 1.0), L.channel_r_mm))
+        solid, hole = clevis(idler)
+        solids.append(solid)
+        cuts.append(hole)
     solid = Manifold.batch_boolean(solids, OpType.Add)
     # nothing of the bracket above the palm's bottom face
     big = 1000.0

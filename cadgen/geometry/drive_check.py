@@ -1,6 +1,8 @@
 """The assembly check of the drive under the palm (:mod:`cadgen.geometry.drive`): the motor goes
 into the bracket along a straight path, the spool fits on the horn and turns free, the case holes
-are open where the catalog puts them, and each flexor reaches its drum without crossing a wall.
+are open where the catalog puts them, each flexor wraps its idler (tangent in, tangent out, at the
+idler's line radius, between its flanges) and reaches its drum without crossing a wall, and each
+idler's bearings turn free in a clevis that fits them and its pin.
 
 Everything is measured on the built solids in the palm frame (boolean volumes); a check that
 fails raises StageError("build") naming the part and the volume or distance.
@@ -13,10 +15,14 @@ import math
 import numpy as np
 from manifold3d import Manifold, OpType
 
+from ..catalog.idler import flange_lip_mm, idler_tension_factor
 from ..design import Design
 from ..errors import StageError
+from ..kinetics.actuator import runout_loss
 from . import features as f
 from .actuator_parts import Drive
+from .fits import flat_radius
+from .idler import bearings_solid, line_on_idler, pin_solid
 from .motor_mount import motor_plate_holes
 from .spool import FLANGE_MM, POST_H_MM, horn_hole_centres
 
@@ -26,6 +32,9 @@ MAX_DRIVE_OVERLAP_MM3 = 1e-3
 INSERTION_TRAVEL_MM = 80.0
 #: The line is probed as a rod of this fraction of its diameter along its centre.
 LINE_PROBE_FRACTION = 0.8
+#: Largest distance (mm) of the line's wrap from the idler's line radius or mid-plane, and of a
+#: straight run from tangency: the layout is exact, so only round-off is allowed.
+TANGENT_TOL_MM = 1e-6
 
 
 def _overlap(a: Manifold, b: Manifold, what: str) -> float:
@@ -93,9 +102,14 @@ def check_drive(design: Design, drive: Drive, palm: Manifold) -> dict:
                                       f" blocked ({v:.3g} mm^3)")
         holes.append([x, y])
     out["case_holes_open_mm"] = holes
-    # 4. each flexor from the palm's bottom face to its drum: no wall on the way
+    # 4. the idlers: the bearing the requirement was computed for, turning free of everything,
+    # in a slot and on a pin that fit it
+    idlers = _check_idlers(design, drive, walls=[bracket, palm, seated, swept])
+    out["idlers"] = idlers
+    # 5. each flexor from the palm's bottom face to its drum: no wall on the way (idlers included)
     probe_r = LINE_PROBE_FRACTION * fab.tendon_diameter_mm / 2
-    walls = Manifold.batch_boolean([bracket, palm, seated, drive.spool_placed()], OpType.Add)
+    turning = [bearings_solid(i) for i in drive.layout.idlers]
+    walls = Manifold.batch_boolean([bracket, palm, seated, drive.spool_placed(), *turning], OpType.Add)
     lines = []
     for run in drive.layout.runouts:
         if run.bend_radius_mm < fab.min_bend_radius_mm - 1e-9:
@@ -120,4 +134,59 @@ def check_drive(design: Design, drive: Drive, palm: Manifold) -> dict:
     out["drum_core_radius_mm"] = round(core, 4)
     out["flange_lip_mm"] = round(sp.flange_radius_mm - sp.line_radius_mm - sp.line_diameter_mm / 2, 4)
     out["flange_mm"] = FLANGE_MM
+    return out
+
+
+def _check_idlers(design: Design, drive: Drive, *, walls: list[Manifold]) -> list[dict]:
+    """Every idler check (module); one record per idler."""
+    fab = design.fabrication
+    loss = runout_loss(design)
+    out = []
+    for run, idl in zip(drive.layout.runouts, drive.layout.idlers):
+        b = idl.bearing
+        who = f"{run.finger} idler ({b.part_id})"
+        if b.part_id != loss["bearing"]:
+            raise StageError("build", f"{who}: the actuator requirement's run-out loss is for {loss['bearing']}")
+        if idl.line_radius_mm < fab.min_bend_radius_mm - 1e-9 or run.bend_radius_mm != idl.line_radius_mm:
+            raise StageError("build", f"{who}: line radius {idl.line_radius_mm:g} mm (bend {run.bend_radius_mm:g} mm),"
+                                      f" at least fabrication.min_bend_radius_mm = {fab.min_bend_radius_mm:g}")
+        if flange_lip_mm(b) < fab.tendon_diameter_mm - 1e-9:
+            raise StageError("build", f"{who}: flange rises {flange_lip_mm(b):g} mm, less than the"
+                                      f" {fab.tendon_diameter_mm:g} mm line")
+        # the line: in along the bore's axis tangent to the idler, round it at the line radius in its
+        # mid-plane, out tangent to the idler towards the drum
+        c = np.array(idl.centre)
+        u, h = np.array(run.direction_in), np.array(run.direction_out)
+        b0, b1 = np.array(run.bend_start), np.array(run.bend_end)
+        on = line_on_idler(idl, run.arc_points())
+        tangent_in = abs(float((b0 - c) @ u))
+        tangent_out = abs(float((b1 - c) @ h))
+        worst = max(on["radius_error_mm"], on["mid_plane_error_mm"], tangent_in, tangent_out)
+        if worst > TANGENT_TOL_MM:
+            raise StageError("build", f"{who}: the line is {worst:.3g} mm off tangent/radius/mid-plane")
+        wrap = math.radians(run.bend_angle_deg)
+        if wrap > math.radians(loss["wrap_max_deg"]) + 1e-9:
+            raise StageError("build", f"{who}: the line wraps {run.bend_angle_deg:.2f} deg, more than the"
+                                      f" {loss['wrap_max_deg']:.2f} deg the actuator requirement allows for")
+        factor = idler_tension_factor(bore_mm=b.bore_mm, line_radius_mm=idl.line_radius_mm, wrap_rad=wrap)
+        # turning free: outer rings and flanges against the bracket, palm, case and spool's sweep
+        turning = bearings_solid(idl, turning_only=True)
+        free = sum(_overlap(turning, w, f"{who} turning and the drive's parts") for w in walls)
+        # the seat: the whole bearing pair (inner rings too) sits in the slot between the bosses,
+        # and the pin goes through its hole in both cheeks
+        bracket = drive.bracket
+        seat = _overlap(bearings_solid(idl), bracket, f"{who} and its clevis slot")
+        pin = _overlap(pin_solid(idl), bracket, f"{who} pin {idl.pin.part_id} and its hole")
+        hole_d = 2 * flat_radius(idl.pin_hole_r_mm)
+        if hole_d < idl.pin.diameter_mm or abs(idl.pin.diameter_mm - b.bore_mm) > 1e-9:
+            raise StageError("build", f"{who}: pin {idl.pin.part_id} ({idl.pin.diameter_mm:g} mm) does not fit the"
+                                      f" {b.bore_mm:g} mm bore and the {hole_d:.3f} mm hole")
+        span = 2 * (idl.gap_half_mm + idl.cheek_mm)
+        if abs(span - idl.pin.length_mm) > 1e-9 or 2 * idl.gap_half_mm < 2 * b.width_mm + 2 * fab.running_clearance_mm - 1e-9:
+            raise StageError("build", f"{who}: slot {2 * idl.gap_half_mm:g} mm / cheeks' span {span:g} mm do not"
+                                      f" fit two {b.width_mm:g} mm bearings and a {idl.pin.length_mm:g} mm pin")
+        out.append({**idl.to_json(), "wrap_deg": round(run.bend_angle_deg, 4), "tension_factor": round(factor, 6),
+                    "radius_error_mm": round(on["radius_error_mm"], 9), "tangent_error_mm": round(max(tangent_in, tangent_out), 9),
+                    "turning_overlap_mm3": round(free, 6), "seat_overlap_mm3": round(seat, 6),
+                    "pin_overlap_mm3": round(pin, 6), "pin_hole_flats_mm": round(hole_d, 4)})
     return out
