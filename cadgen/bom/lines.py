@@ -198,13 +198,14 @@ def bom_document(design: Design, assembly: Assembly, *, prices: PriceList | None
         "warnings": [f"{field}: {sel.warning}" for field, sel in chosen.selections.items()
                      if sel is not None and sel.warning] + tendon_warnings(chosen.tendon, act)
                     + [f"{part}: {why}" for part, why in spring_reasons(design, chosen)]
-                    + _stall_warning(chosen) + _runout_warning(design, chosen, assembly),
+                    + _stall_warning(chosen),
         "tendon_check": {
             "line": chosen.tendon.part_id, "rated_load_n": chosen.tendon.rated_load_n,
             "squeezing_tendon_force_n": _r(act["tendon_force_squeezing_n"], 2),
         },
-        "actuator": {k: (_r(v, 2) if isinstance(v, float) else
-                         [_r(x, 2) for x in v] if isinstance(v, list) else v) for k, v in act.items()},
+        "actuator": {k: (_r(v, 2) if isinstance(v, float) and k != "runout_factor" else
+                         [_r(x, 2) for x in v] if isinstance(v, list) else
+                         _json_floats(v) if isinstance(v, (dict, float)) else v) for k, v in act.items()},
         "actuator_choice": _json_floats(chosen.actuator.to_dict()) if chosen.actuator is not None else None,
         "actuator_operating_point": _operating_point(design, chosen, assembly),
     }
@@ -225,35 +226,21 @@ def _stall_warning(chosen) -> list[str]:
             f" current limit) to the working point or choose a stronger parts.tendon_line"]
 
 
-def _runout_factor(design: Design, assembly) -> tuple[float, float]:
-    """(largest bend of the flexors' run-out to the spool in deg, its capstan factor
-    exp(model.mu x bend)): the tension the motor must pull over the tension at the palm's exit,
-    a loss the kinetic requirement (taken at the palm) does not hold."""
+def _runout(design: Design, chosen, assembly) -> dict:
+    """The run-out as built and as the one requirement took it: the largest wrap of a flexor on
+    its idler (deg), the capstan factor of a fixed bend left in the run-out (none: 1.0; the idler
+    replaces the printed bend) and the requirement's run-out factor (drum / palm tension)."""
+    req = chosen.actuator_requirement
     drive = getattr(assembly, "drive", None)
-    if drive is None:
-        return 0.0, 1.0
-    bend = max(run.bend_angle_deg for run in drive.layout.runouts)
-    return bend, math.exp(design.model.mu * math.radians(bend))
-
-
-def _runout_warning(design: Design, chosen, assembly) -> list[str]:
-    """A warning when the run-out's capstan loss takes the requirement past the rated torque."""
-    c = chosen.actuator
-    bend, factor = _runout_factor(design, assembly)
-    if c is None or factor <= 1.0:
-        return []
-    need = c.torque_needed_nmm * factor
-    if need <= c.rated_torque_nmm:
-        return []
-    return [f"actuator: the flexors' {bend:.0f} deg bend to the spool (capstan x {factor:.3g} at model.mu ="
-            f" {design.model.mu:g}) is not in the requirement; with it {c.actuator.part_id} would need"
-            f" {need:.0f} N·mm ({c.safety_factor:g} x {c.load_torque_max_nmm * factor:.0f}), above its"
-            f" {c.rated_torque_nmm:.0f} N·mm rated ({c.load_torque_max_nmm * factor:.0f} N·mm without the safety factor)"]
+    wrap = max((run.bend_angle_deg for run in drive.layout.runouts), default=0.0) if drive is not None else 0.0
+    return {"wrap_deg": wrap, "fixed_bend_capstan_factor": 1.0, "factor": req["runout_factor"],
+            "loss": req["runout"]}
 
 
 def _operating_point(design: Design, chosen, assembly=None) -> dict | None:
     """The chosen motor against the one requirement over the stroke: per fingertip pose the
-    spool travel and the torque the grip needs (with and without the safety factor), the
+    spool travel and the torque the grip needs at the drum (the run-out's factor in, with and
+    without the safety factor), the
     enveloping torque, the grip per finger the motor holds at rated torque / safety factor and at
     stall, and the least time to close at the no-load speed."""
     c = chosen.actuator
@@ -261,8 +248,10 @@ def _operating_point(design: Design, chosen, assembly=None) -> dict | None:
         return None
     req = chosen.actuator_requirement
     r, sf = c.spool_radius_mm, c.safety_factor
+    run = _runout(design, chosen, assembly)
+    k = req["runout_factor"]
     stroke = [{"travel_mm": _r(p["travel_mm"], 3), "theta1_deg": _r(p["theta1_deg"], 3),
-               "load_torque_nmm": None if p["squeezing_tendon_n"] is None else _r(2 * p["squeezing_tendon_n"] * r, 2)}
+               "load_torque_nmm": None if p["squeezing_tendon_n"] is None else _r(2 * p["squeezing_tendon_n"] * k * r, 2)}
               for p in req["fingertip_poses"]]
     return {
         "part_id": c.actuator.part_id, "spool_radius_mm": r, "safety_factor": sf,
@@ -274,9 +263,12 @@ def _operating_point(design: Design, chosen, assembly=None) -> dict | None:
         "rotation_with_margin_deg": _r(c.rotation_with_margin_deg, 2),
         "rotation_range_deg": c.actuator.rotation_range_deg, "multi_turn": c.actuator.multi_turn,
         "close_time_s": _r(c.close_time_s, 3), "no_load_speed_rpm": c.actuator.no_load_speed_rpm,
-        "runout_bend_deg": _r(_runout_factor(design, assembly)[0], 3),
-        "runout_capstan_factor": _r(_runout_factor(design, assembly)[1], 4),
-        "torque_needed_with_runout_nmm": _r(c.torque_needed_nmm * _runout_factor(design, assembly)[1], 2),
+        "runout_bend_deg": _r(run["wrap_deg"], 3),
+        "runout_capstan_factor": _r(run["fixed_bend_capstan_factor"], 4),
+        "torque_needed_with_runout_nmm": _r(c.torque_needed_nmm * run["fixed_bend_capstan_factor"], 2),
+        "runout_factor": _r(run["factor"], 6),
+        "runout_idler": _json_floats({k: v for k, v in run["loss"].items() if k != "factor"}),
+        "spool_force_at_palm_n": _r(req["spool_force_at_palm_n"], 3),
         "grip_at_rated_n": _r(holdable_grip_n(design, c.rated_torque_nmm / (sf * r)), 2),
         "grip_at_stall_n": _r(holdable_grip_n(design, c.stall_torque_nmm / r), 2),
         "stroke": stroke,

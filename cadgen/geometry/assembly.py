@@ -18,6 +18,7 @@ import numpy as np
 from manifold3d import Manifold
 
 from ..catalog import load
+from ..catalog.idler import BEARINGS_PER_IDLER
 from ..catalog.select import ChosenParts
 from ..catalog.springcalc import wound_body_length_mm
 from ..design import Design
@@ -31,6 +32,7 @@ from .actuator_parts import Drive, drive_for
 from .constraint_path import span
 from .drive import TOP_PLATE_MM
 from .envelope import joint_spring_envelope
+from .idler import bearings_solid, pin_solid
 from .layout import PALM_BASE_DEPTH_MM, SCREW_ZONE_MM, extensor_pocket, joint_layout
 from .link_room import link_room, max_r1_for_pocket_mm
 from .mandrel import JOINTS as MANDREL_JOINTS, place as place_mandrel, radius_limits
@@ -231,7 +233,7 @@ def build_assembly(design: Design, chosen: ChosenParts, *, with_drive: bool = Tr
         PrintedPart("spool", 1, drive.parts.spool, f"on the {chosen.actuator.actuator.part_id} horn: two drums"
                     f" of line radius {sp.line_radius_mm:g} mm, tie-off post"),
         PrintedPart("motor_bracket", 1, drive.bracket, f"holds the {chosen.actuator.actuator.part_id} by its case"
-                    " holes under the palm, flexor lugs, robot face"
+                    " holes under the palm, flexor idler clevises, robot face"
                     + (f" ({design.actuator.robot_flange})" if design.actuator.robot_flange != "none" else "")),
     )
     vit: list[Vitamin] = []
@@ -281,6 +283,12 @@ def build_assembly(design: Design, chosen: ChosenParts, *, with_drive: bool = Tr
                                                    f" {chosen.actuator.spool_radius_mm:g} mm; {act.voltage_v:g} V"))
     for line in drive.parts.spool_layout.bom_lines() + drive.parts.mount_layout.bom_lines():
         vit.append(Vitamin("screw", line["part_id"], line["qty"], line["what"]))
+    for idler in drive.layout.idlers:
+        vit.append(Vitamin("bearing", idler.bearing.part_id, BEARINGS_PER_IDLER,
+                           f"{idler.finger} flexor idler: back to back on its pin, flanges outwards, between the"
+                           " clevis's spacer bosses"))
+        vit.append(Vitamin("pin", idler.pin.part_id, 1, f"{idler.finger} flexor idler: pressed through the clevis's"
+                                                        " cheeks and the two bearings, flush both sides"))
     for link, interval in pad_intervals(design, hw).items():
         if interval is None:
             continue
@@ -401,6 +409,9 @@ def placed(design: Design, assembly: Assembly, theta1: float, theta2: float,
         (x0, x1), (y0, y1), (z0, z1) = act.body_box_mm()
         case = f.prism(f.rect(x0, x1, y0, y1), z0, z1) + f.zcyl(0.0, 0.0, act.horn_od_mm / 2, 0.0, act.horn_protrusion_mm)
         out += [("motor_bracket", drv.bracket), ("spool", drv.spool_placed()), ("actuator", drv.in_palm(case))]
+        for idler in drv.layout.idlers:
+            out += [(f"{idler.finger}_idler_bearings", bearings_solid(idler)),
+                    (f"{idler.finger}_idler_pin", pin_solid(idler))]
     return out
 
 

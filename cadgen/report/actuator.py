@@ -55,8 +55,9 @@ def actuator_section(ctx) -> list[Block]:
                           f"{fmt(act.get('tendon_force_squeezing_n'))} N per tendon while pulling in "
                           f"({fmt(act.get('tendon_force_holding_n'))} N to hold); enveloping needs "
                           f"{fmt(act.get('enveloping_tendon_force_n'))} N per tendon (model.f_envel_n). One spool "
-                          f"drives both flexors, so it must pull {fmt(act.get('spool_force_n'))} N: the "
-                          f"{act.get('governs')} requirement governs."))]
+                          f"drives both flexors, so it must pull {fmt(act.get('spool_force_n'))} N at its drums "
+                          f"({fmt(act.get('spool_force_at_palm_n'))} N at the palm, times the run-out idlers' "
+                          f"factor {act.get('runout_factor')}): the {act.get('governs')} requirement governs."))]
     if not (choice and op):
         return blocks
     (ctx.out / "img").mkdir(exist_ok=True)
@@ -76,9 +77,12 @@ def actuator_section(ctx) -> list[Block]:
             ["grip per finger held at rated torque / safety factor", f"{fmt(op['grip_at_rated_n'])} N"],
             ["grip per finger held at stall torque", f"{fmt(op['grip_at_stall_n'])} N"],
             ["grip per finger asked for", f"{fmt(act.get('grip_force_n'))} N"],
-            ["run-out bend to the spool, capstan factor (not in the requirement)",
-             f"{fmt(op['runout_bend_deg'])}°, x {fmt(op['runout_capstan_factor'])}: "
-             f"{fmt(op['torque_needed_with_runout_nmm'])} N·mm needed with it"],
+            ["run-out to the spool: tension factor drum / palm (in the requirement)",
+             f"x {op['runout_factor']:.4f}: each line wraps {fmt(op['runout_bend_deg'])}° on an idler of"
+             f" {op['runout_idler']['bearings_per_idler']} x {op['runout_idler']['bearing']} (line radius"
+             f" {fmt(op['runout_idler']['line_radius_mm'])} mm, rolling friction"
+             f" {op['runout_idler']['rolling_friction_mu']:g} at the bore); no fixed bend left"
+             f" (capstan x {fmt(op['runout_capstan_factor'])})"],
         ])),
         Block("img", (PLOT, "Torque at the spool over the stroke against the chosen motor's rated and stall torque")),
     ]
@@ -97,6 +101,13 @@ def _screw(doc: dict, note: str) -> str:
     return "—"
 
 
+def _part(doc: dict, kind: str, note: str) -> str:
+    for ln in doc["lines"]:
+        if ln["kind"] == kind and note in ln["note"]:
+            return ln["part_id"]
+    return "—"
+
+
 def _steps(doc: dict, part_id: str) -> list[str]:
     """The order the drive goes together in, naming the BOM's screw lines."""
     palm = sum(ln["quantity"] for ln in doc["lines"] if ln["kind"] == "screw" and ln["note"].startswith("bracket to palm"))
@@ -107,8 +118,11 @@ def _steps(doc: dict, part_id: str) -> list[str]:
         f" ({_screw(doc, 'motor to bracket')}).",
         f"Screw the spool onto the horn from above ({_screw(doc, 'spool to horn')}).",
         f"Screw the bracket to the palm: up through both pillars into the palm's tapped holes ({palm} x {pid}).",
-        "Thread each flexor from the palm's bottom face down through its lug; run it to its drum (right finger:"
-        " lower, left: upper), into the drum's radial bore and up the central bore; with the fingers open pull both"
-        " lines taut, take turns round the post and tie off.",
+        f"Fit each idler: two {_part(doc, 'bearing', 'right flexor idler')} back to back (flanges outwards) into"
+        f" its clevis between the spacer bosses, and press the {_part(doc, 'pin', 'right flexor idler')} through"
+        " cheeks and bearings until flush on both sides; check that the bearings spin.",
+        "Thread each flexor from the palm's bottom face down through the top plate's bore, under its idler between"
+        " the flanges, and on to its drum (right finger: lower, left: upper), into the drum's radial bore and up"
+        " the central bore; with the fingers open pull both lines taut, take turns round the post and tie off.",
         f"Mount the bracket's robot face on the robot flange ({_screw(doc, 'bracket to robot')}).",
     ]
