@@ -132,5 +132,6 @@ def choose_actuator(design: Design, requirement: dict) -> tuple[ActuatorChoice |
     except CadgenError as exc:
         return None, (f"{exc} (spool force {requirement['spool_force_n']:.1f} N = {requirement['governs']}"
                       f" requirement at fabrication.grip_force_n = {fab.grip_force_n:g} N,"
-                      f" model.f_envel_n = {design.model.f_envel_n:g} N)")
+                      f" model.f_envel_n = {design.model.f_envel_n:g} N, x {requirement['runout_factor']:.4f}"
+                      f" for the run-out idlers)")
     return choice, None
