@@ -139,7 +139,12 @@ def test_runouts_reach_their_drums_tangentially_with_one_winding_sense(velo):
     assert right.foot == pytest.approx(foot) and left.foot == pytest.approx((-foot[0], foot[1], -foot[2]))
     (l0, l1), (u0, u1) = sp.drum_z_mm
     senses = []
-    for run, (z0, z1) in ((right, (l0, l1)), (left, (u0, u1))):
+    # the foot farther from the spool's axis winds on the lower drum (its run passes under the
+    # other line's idler)
+    dist = [math.hypot(r.foot[0], r.foot[2] - lay.axis_z) for r in (right, left)]
+    assert (right.drum, left.drum) == (("lower", "upper") if dist[0] >= dist[1] else ("upper", "lower"))
+    for run in (right, left):
+        z0, z1 = (l0, l1) if run.drum == "lower" else (u0, u1)
         t = np.array(run.tangent)
         radial = np.array([t[0], 0.0, t[2] - lay.axis_z])
         h = np.array(run.direction_out)

@@ -21,8 +21,10 @@ stand outside the case's width and are driven from below past it.
   line, at least ``fabrication.min_bend_radius_mm``) into the horizontal plane of its drum's
   middle, and runs straight to its tangent point on the drum. The line leaves the bore tangent to
   the idler and the idler tangent to the drum. Both lines have the drum on the same side (left of
-  the line's travel, seen from +y), so one sense of rotation winds both. The right finger's
-  flexor winds on the lower drum, the left one's on the upper drum.
+  the line's travel, seen from +y), so one sense of rotation winds both. The flexor whose foot
+  lies farther from the spool's axis winds on the lower drum: its horizontal run then passes
+  under the nearer line's idler instead of through it. Each clevis's bar rises on the side its
+  line comes down, away from where the line leaves, so no line's run crosses another's bar.
 """
 
 from __future__ import annotations
@@ -225,9 +227,12 @@ def drive_layout(design: Design, geo: Geometry, spool: SpoolLayout, *, horn_prot
     entry = _unit([*design.model.flexor_entry, 0.0])
     (l0, l1), (u0, u1) = spool.drum_z_mm
     runs, idlers = [], []
-    for finger, foot, down, drum, (z0, z1) in (("right", right, -entry, "lower", (l0, l1)),
-                                                ("left", left, -entry * np.array([-1.0, 1.0, 1.0]), "upper",
-                                                 (u0, u1))):
+    far_right = math.hypot(right[0], right[2] - axis_z) >= math.hypot(left[0], left[2] - axis_z)
+    drums = (("lower", (l0, l1)), ("upper", (u0, u1)))
+    (right_drum, right_z), (left_drum, left_z) = drums if far_right else drums[::-1]
+    for finger, foot, down, drum, (z0, z1) in (("right", right, -entry, right_drum, right_z),
+                                                ("left", left, -entry * np.array([-1.0, 1.0, 1.0]), left_drum,
+                                                 left_z)):
         run = runout(finger=finger, drum=drum, foot=foot, down=down, axis_xz=(0.0, axis_z),
                      line_radius_mm=spool.line_radius_mm, drum_y=horn_y + (z0 + z1) / 2, bend_radius_mm=bend_r)
         runs.append(run)
@@ -246,7 +251,7 @@ def _clevis_half_z(lay: IdlerLayout) -> float:
     """Largest |z| of the clevis's top (where it meets the top plate), palm frame."""
     c, x, z = (np.array(v) for v in (lay.centre, lay.x_dir, lay.z_dir))
     half = lay.gap_half_mm + lay.cheek_mm
-    return max(abs(float((c + a * lay.cheek_radius_mm * x + b * half * z)[2])) for a in (-1, 1) for b in (-1, 1))
+    return max(abs(float((c + a * lay.cheek_radius_mm * x + b * half * z)[2])) for a in (-2, 1) for b in (-1, 1))
 
 
 def palm_side(layout: DriveLayout, *, plate_mm: float) -> tuple[Manifold, Manifold]:

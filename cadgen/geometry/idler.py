@@ -8,7 +8,10 @@ at x = -R, wraps the two outer rings (R = outer ring radius + half the line) and
 bend plane to its drum, between the flanges.
 
 * Cheeks: two plates |z| in [gap, gap + cheek] with gap = bearing width + running clearance, each
-  a disc round the pin joined by a bar up to the top plate. The pin is the shortest catalog
+  a disc round the pin joined by a bar up to the top plate. The bar stands on the side the line
+  comes down (x in [-2 x cheek radius, 0]), behind the idler as seen from where the line leaves,
+  so the runs of other lines towards the spool pass in front of it; it is as wide as the disc
+  because the line's pull bends it across (docs/actuator.md gives the stress). The pin is the shortest catalog
   parallel pin of the bearing's bore that is pressed at least one diameter (and a minimum wall)
   into each cheek; the cheek's thickness makes its ends flush.
 * Spacer bosses: on each cheek's inner face a ring of the running clearance's height and a
@@ -139,7 +142,7 @@ def clevis(lay: IdlerLayout) -> tuple[Manifold, Manifold]:
     g, t, rc = L.gap_half_mm, L.cheek_mm, L.cheek_radius_mm
     b_half = L.bearing.width_mm
     plate = Manifold.batch_boolean([f.prism(f.circle(0.0, 0.0, rc), 0.0, t),
-                                    f.prism(f.rect(-rc, rc, 0.0, L.bar_top_mm), 0.0, t)], OpType.Add)
+                                    f.prism(f.rect(-2 * rc, 0.0, 0.0, L.bar_top_mm), 0.0, t)], OpType.Add)
     solids = [plate.translate((0.0, 0.0, g)), plate.translate((0.0, 0.0, -g - t)),
               f.zcyl(0.0, 0.0, L.boss_d_mm / 2, b_half, g + 0.01), f.zcyl(0.0, 0.0, L.boss_d_mm / 2, -g - 0.01, -b_half)]
     solid = Manifold.batch_boolean(solids, OpType.Add)

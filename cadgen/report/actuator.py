@@ -122,7 +122,7 @@ def _steps(doc: dict, part_id: str) -> list[str]:
         f" its clevis between the spacer bosses, and press the {_part(doc, 'pin', 'right flexor idler')} through"
         " cheeks and bearings until flush on both sides; check that the bearings spin.",
         "Thread each flexor from the palm's bottom face down through the top plate's bore, under its idler between"
-        " the flanges, and on to its drum (right finger: lower, left: upper), into the drum's radial bore and up"
+        " the flanges, and on to its drum (the BOM's flexor lines name it), into the drum's radial bore and up"
         " the central bore; with the fingers open pull both lines taut, take turns round the post and tie off.",
         f"Mount the bracket's robot face on the robot flange ({_screw(doc, 'bracket to robot')}).",
     ]
