@@ -33,6 +33,7 @@ from .drive_check import check_drive
 from .channels import check_channel_walls, check_exit_posts, check_palm_flexor_layout
 from .constraint_path import constraint_coupling
 from .exploded import render_exploded_finger, render_joint
+from .exploded_drive import render_exploded_drive
 from .filecheck import check_written, clean
 from .gltf import GltfMesh, glb_bytes
 from .orient import choose, oriented, placement
@@ -256,6 +257,8 @@ def render_jobs(design: Design, assembly: Assembly, folder: Path) -> dict[str, C
     for p in assembly.printed:
         jobs[f"render/{p.name}.png"] = partial(_render_flat_part, p.solid, p.name, out / f"{p.name}.png")
     jobs["render/exploded_finger.png"] = partial(render_exploded_finger, design, assembly, out / "exploded_finger.png")
+    if assembly.drive is not None:
+        jobs["render/exploded_drive.png"] = partial(render_exploded_drive, design, assembly, out / "exploded_drive.png")
     for joint in ("proximal", "distal"):
         jobs[f"render/joint_{joint}.png"] = partial(render_joint, design, assembly, joint, out / f"joint_{joint}.png")
     for label, pose in (("open", open_pose(design.model)), ("closed", closed_pose(design))):

@@ -90,7 +90,13 @@ def actuator_section(ctx) -> list[Block]:
     if rejected:
         blocks.append(Block("p", "The other catalog rows and why they were not chosen:"))
         blocks.append(Block("ul", [f"{r['part_id']}: {r['reason']}" for r in rejected]))
-    blocks += [Block("h3", "Fitting the motor"), Block("ol", _steps(doc, op["part_id"]))]
+    blocks.append(Block("h3", "Fitting the motor"))
+    build = ctx.results.get("build")
+    renders = getattr(build, "renders", None) or {}
+    if "exploded_drive" in renders:
+        blocks.append(Block("img", (renders["exploded_drive"], "The drive: each flexor idler drawn out along its pin,"
+                                                               " the motor below its seat")))
+    blocks.append(Block("ol", _steps(doc, op["part_id"])))
     return blocks
 
 
