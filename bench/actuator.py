@@ -33,9 +33,11 @@ def main() -> None:
     a = design.actuator
     out = {"template": Path(args.template).name, "safety_factor": a.safety_factor,
            "spool_radius_min_mm": a.spool_radius_min_mm, "grips": []}
-    travel = actuator_requirements(design, 1.0)["travel_max_mm"]
-    envelop = 2 * design.model.f_envel_n
-    out["spool_force_enveloping_n"] = envelop
+    base = actuator_requirements(design, 1.0)
+    travel = base["travel_max_mm"]
+    envelop = base["spool_force_enveloping_n"]  # at the drums: the run-out idlers' factor in
+    out["spool_force_enveloping_n"] = round(envelop, 3)
+    out["runout_factor"] = round(base["runout_factor"], 6)
     out["max_grip_n_at_rated"] = {}
     for row in actuators():
         # the radius selection would use on torque and rotation alone (spool room and missing

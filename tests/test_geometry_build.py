@@ -65,10 +65,10 @@ def test_vitamins_per_joint_and_finger(velo):
         count[v.kind] = count.get(v.kind, 0) + v.quantity
     # 2 fingers x 2 joints; one extensor spring, tensioning screw + nut, anchor screw per finger;
     # 2 bracket-to-palm screws; 3 tendons and 2 pads per finger; the motor with 4 horn, 4 case
-    # and 4 robot-flange screws
-    assert count == {"bearing": 4, "pin": 4, "torsion_spring": 4, "extension_spring": 2, "screw": 6 + 12,
+    # and 4 robot-flange screws; each flexor's run-out idler: 2 bearings and a pin
+    assert count == {"bearing": 4 + 4, "pin": 4 + 2, "torsion_spring": 4, "extension_spring": 2, "screw": 6 + 12,
                      "nut": 2, "pad": 4, "tendon": 6, "actuator": 1}
-    pin = next(v for v in asm.vitamins if v.kind == "pin")
+    pin = next(v for v in asm.vitamins if v.kind == "pin" and "joint" in v.note)
     # press depth >= max(d, 2 d - bearing width) = 3.5, then spring room 11.5, running gap 0.3,
     # the plug's 1.2 mm wall and the 2.5 mm bearing: 19.0 mm, so the 20 mm pin (press depth 4.5)
     assert pin.part_id == "PIN-ISO8734-3x20"

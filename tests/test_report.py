@@ -207,13 +207,14 @@ def test_summary_coverage_bom_and_actuator_figures(first_run):
         assert int(n) == totals["lines_without_price"]
         assert "$0" not in md and "0.00 USD" not in md
     act = doc["bom"]["actuator"]
-    travel, grip, squeeze, hold, envel, spool, governs = _one(
+    travel, grip, squeeze, hold, envel, spool, palm, factor, governs = _one(
         r"flexor travels ([\d.]+) mm .*?squeezing ([\d.]+) N per finger \(fabrication.grip_force_n\) needs"
         r" ([\d.]+) N per tendon while pulling in \(([\d.]+) N to hold\); enveloping needs ([\d.]+) N per tendon"
-        r" \(model.f_envel_n\)\. One spool drives both flexors, so it must pull ([\d.]+) N: the (\w+) requirement", md)
+        r" \(model.f_envel_n\)\. One spool drives both flexors, so it must pull ([\d.]+) N at its drums"
+        r" \(([\d.]+) N at the palm, times the run-out idlers' factor ([\d.]+)\): the (\w+) requirement", md)
     for printed, key in ((travel, "travel_max_mm"), (grip, "grip_force_n"), (squeeze, "tendon_force_squeezing_n"),
                          (hold, "tendon_force_holding_n"), (envel, "enveloping_tendon_force_n"),
-                         (spool, "spool_force_n")):
+                         (spool, "spool_force_n"), (palm, "spool_force_at_palm_n"), (factor, "runout_factor")):
         _sig(printed, float(act[key]))
     assert governs == act["governs"]
     op = doc["bom"]["actuator_operating_point"]

@@ -57,7 +57,7 @@ def actuator_section(ctx) -> list[Block]:
                           f"{fmt(act.get('enveloping_tendon_force_n'))} N per tendon (model.f_envel_n). One spool "
                           f"drives both flexors, so it must pull {fmt(act.get('spool_force_n'))} N at its drums "
                           f"({fmt(act.get('spool_force_at_palm_n'))} N at the palm, times the run-out idlers' "
-                          f"factor {act.get('runout_factor')}): the {act.get('governs')} requirement governs."))]
+                          f"factor {fmt(act.get('runout_factor'))}): the {act.get('governs')} requirement governs."))]
     if not (choice and op):
         return blocks
     (ctx.out / "img").mkdir(exist_ok=True)
