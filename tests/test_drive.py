@@ -21,6 +21,7 @@ from cadgen.design import load_design
 from cadgen.errors import CadgenError, StageError
 from cadgen.geometry import features as f
 from cadgen.geometry.actuator_parts import Drive
+from cadgen.geometry.drive import idler_pitch_mm
 from cadgen.geometry.drive_check import check_drive
 from cadgen.geometry.idler import bearings_solid, pin_solid
 from cadgen.geometry.parts import geometry, palm_flexor_foot
@@ -303,3 +304,22 @@ def test_idler_bearing_rule_and_bad_id():
     with pytest.raises(CadgenError, match="actuator.idler_bearing = 'MR63'"):
         actuator_requirements(_with(load_design(VELO), "actuator", idler_bearing="MR63"), 2.0)
     assert idler_tension_factor(bore_mm=3.0, line_radius_mm=3.25, wrap_rad=math.pi / 2) == pytest.approx(IDLER_FACTOR)
+
+
+def test_drive_for_flexor_feet_near_the_palm_centre_passes_its_check():
+    # make gripper's design at --budget-s 2 (the golden run): both flexors leave the palm 3 mm
+    # apart across it, so each idler stands in the other line's way unless the farther line takes
+    # the lower drum, the bars stand behind their idlers and the drums are an idler pitch apart
+    design = load_design(ROOT / "tests" / "data" / "drive-centred-feet.toml")
+    asm = assemble(design)
+    right, left = asm.drive.layout.runouts
+    assert abs(right.foot[0] - left.foot[0]) < 4.0
+    assert (right.drum, left.drum) == ("upper", "lower")
+    (_, l1), (u0, _) = asm.drive.parts.spool_layout.drum_z_mm
+    upper, lower = asm.drive.layout.idlers
+    assert upper.centre[1] - lower.centre[1] == pytest.approx(idler_pitch_mm(design))
+    palm = next(p.solid for p in asm.printed if p.name == "palm")
+    out = check_drive(design, asm.drive, palm)
+    assert all(i["turning_overlap_mm3"] < 1e-3 for i in out["idlers"])
+    assert all(fl["line_overlap_mm3"] < 1e-3 for fl in out["flexors"])
+    assert len(asm.drive.bracket.decompose()) == 1

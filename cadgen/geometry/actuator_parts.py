@@ -12,7 +12,7 @@ from manifold3d import Manifold, OpType
 
 from ..catalog.actuator_select import ActuatorChoice, select_actuator
 from ..design import Design
-from .drive import DriveLayout, drive_layout, palm_side
+from .drive import DriveLayout, drive_layout, idler_pitch_mm, palm_side
 from .features import circle, prism
 from .motor_mount import MountLayout, motor_mount, motor_plate_holes, mount_layout
 from .parts import Geometry
@@ -55,12 +55,15 @@ class Drive:
         return solid_in_body_frame.transform(self.layout.body_to_palm())
 
 
-def parts_for_choice(design: Design, choice: ActuatorChoice, travel_mm: float) -> ActuatorParts:
-    """Spool and bracket (own frames) for an actuator already chosen."""
+def parts_for_choice(design: Design, choice: ActuatorChoice, travel_mm: float, *,
+                     drum_pitch_min_mm: float = 0.0) -> ActuatorParts:
+    """Spool and bracket (own frames) for an actuator already chosen; ``drum_pitch_min_mm`` the
+    least height between the spool's drum middles (:func:`drive_for` sets it for the idlers)."""
     a, fab = design.actuator, design.fabrication
     sp = spool_layout(actuator=choice.actuator, line_radius_mm=choice.spool_radius_mm, travel_mm=travel_mm,
                       line_diameter_mm=fab.tendon_diameter_mm, channel_clearance_mm=fab.channel_clearance_mm,
-                      running_clearance_mm=fab.running_clearance_mm, min_wall_mm=fab.min_wall_mm)
+                      running_clearance_mm=fab.running_clearance_mm, min_wall_mm=fab.min_wall_mm,
+                      drum_pitch_min_mm=drum_pitch_min_mm)
     mt = mount_layout(actuator=choice.actuator, robot_flange=a.robot_flange, opening_radius_mm=sp.hub_radius_mm,
                       running_clearance_mm=fab.running_clearance_mm, min_wall_mm=fab.min_wall_mm)
     return ActuatorParts(choice=choice, spool_layout=sp, spool=spool(sp), mount_layout=mt, mount=motor_mount(mt))
@@ -83,8 +86,12 @@ def actuator_parts(design: Design, *, spool_force_n, travel_mm: float,
 
 
 def drive_for(design: Design, geo: Geometry, choice: ActuatorChoice, travel_mm: float) -> Drive:
-    """The chosen actuator's parts placed under the palm, the bracket whole in the palm frame."""
-    parts = parts_for_choice(design, choice, travel_mm)
+    """The chosen actuator's parts placed under the palm, the bracket whole in the palm frame.
+
+    The drums' middles are at least :func:`cadgen.geometry.drive.idler_pitch_mm` apart in height:
+    each idler sits at its drum's height, so the upper idler's clevis then clears the lower
+    idler's flanges wherever the two stand across the palm."""
+    parts = parts_for_choice(design, choice, travel_mm, drum_pitch_min_mm=idler_pitch_mm(design))
     layout = drive_layout(design, geo, parts.spool_layout, horn_protrusion_mm=choice.actuator.horn_protrusion_mm)
     mt = parts.mount_layout
     extra, cuts = palm_side(layout, plate_mm=mt.plate_mm)

@@ -42,7 +42,7 @@ from ..errors import StageError
 from ..kinetics.actuator import runout_loss
 from . import features as f
 from .fasteners import head_diameter_mm
-from .idler import IdlerLayout, clevis, clevis_reach_mm, idler_layout
+from .idler import IdlerLayout, clevis, clevis_reach_mm, clevis_sizes, idler_layout
 from .layout import PALM_BASE_DEPTH_MM
 from .parts import MOUNT_HOLE_INSET_MM, M3_CLEAR_MM, Geometry, palm_flexor_foot
 from .spool import POST_H_MM, SpoolLayout
@@ -245,6 +245,17 @@ def drive_layout(design: Design, geo: Geometry, spool: SpoolLayout, *, horn_prot
     return DriveLayout(palm_bottom_y=bottom, case_face_y=horn_y - horn_protrusion_mm, horn_face_y=horn_y,
                        axis_z=axis_z, pillar_x=pillar_x, pillar_half_mm=pillar_half, top_plate_half_z=half_z,
                        channel_r_mm=geo.channel_r, runouts=tuple(runs), idlers=tuple(idlers))
+
+
+def idler_pitch_mm(design: Design) -> float:
+    """Least height between the two idlers' pin axes (= between the drums' middles) for the upper
+    idler's clevis (disc round the pin) to pass above the lower idler's turning flanges with
+    running clearance, whatever their places across the palm (mm)."""
+    fab = design.fabrication
+    bearing = load.bearing(runout_loss(design)["bearing"])
+    _, _, _, _, cheek_r = clevis_sizes(bearing, running_clearance_mm=fab.running_clearance_mm,
+                                       press_clearance_mm=fab.press_clearance_mm, min_wall_mm=fab.min_wall_mm)
+    return cheek_r + bearing.flange_od_mm / 2 + 2 * fab.running_clearance_mm
 
 
 def _clevis_half_z(lay: IdlerLayout) -> float:

@@ -9,7 +9,9 @@ Spool frame: z along the output axis, z = 0 on the horn's outer face, the spool 
 * Drums: the line winds in one layer at ``line_radius_mm`` (the line's centre: the moment arm),
   on a core of radius line radius - line diameter / 2. Each drum is wide enough for the turns the
   travel needs plus :data:`~cadgen.catalog.actuator_select.ROTATION_MARGIN` plus one turn kept on
-  the drum, at a pitch of 1.2 line diameters. Flanges rise
+  the drum, at a pitch of 1.2 line diameters. The flange between the drums is thickened where
+  the drive asks for a larger height between the drums' middles (``drum_pitch_min_mm``: the two
+  run-out idlers, one per drum height, must pass each other). Flanges rise
   :data:`~cadgen.catalog.actuator_select.FLANGE_LIP_MM` above the wound line: the hub's top face
   is the lower flange of the lower drum.
 * Tie-off: each flexor enters its drum through a radial bore at mid-drum, turns up a central
@@ -65,13 +67,14 @@ class SpoolLayout:
     post_x_mm: float
     screw: load.Screw
     travel_mm: float
+    middle_flange_mm: float = FLANGE_MM
 
     @property
     def drum_z_mm(self) -> tuple[tuple[float, float], tuple[float, float]]:
         """(z0, z1) of the lower and the upper drum."""
         z0 = self.hub_thickness_mm
         z1 = z0 + self.drum_width_mm
-        z2 = z1 + FLANGE_MM
+        z2 = z1 + self.middle_flange_mm
         return (z0, z1), (z2, z2 + self.drum_width_mm)
 
     @property
@@ -85,7 +88,8 @@ class SpoolLayout:
 
 
 def spool_layout(*, actuator: Actuator, line_radius_mm: float, travel_mm: float, line_diameter_mm: float,
-                 channel_clearance_mm: float, running_clearance_mm: float, min_wall_mm: float) -> SpoolLayout:
+                 channel_clearance_mm: float, running_clearance_mm: float, min_wall_mm: float,
+                 drum_pitch_min_mm: float = 0.0) -> SpoolLayout:
     """The spool's dimensions for this actuator and line radius; StageError if they do not fit."""
     act = actuator
     if not act.buildable:
@@ -127,7 +131,8 @@ def spool_layout(*, actuator: Actuator, line_radius_mm: float, travel_mm: float,
                        drum_width_mm=width, turns_per_drum=turns, horn_pcd_mm=act.horn_pcd_mm,
                        horn_holes=act.horn_holes, hole_d_mm=hole_d, boss_recess_d_mm=recess_d,
                        boss_recess_h_mm=recess_h, bore_d_mm=bore, post_d_mm=post_d, post_x_mm=post_x,
-                       screw=screw, travel_mm=travel_mm)
+                       screw=screw, travel_mm=travel_mm,
+                       middle_flange_mm=max(FLANGE_MM, drum_pitch_min_mm - width))
 
 
 def _hub_and_screw(act: Actuator, hub_min_mm: float) -> tuple[float, load.Screw]:
@@ -158,7 +163,7 @@ def spool(layout: SpoolLayout) -> Manifold:
     top = L.height_mm
     body = [zcyl(0, 0, L.hub_radius_mm, 0.0, L.hub_thickness_mm),
             zcyl(0, 0, L.core_radius_mm, L.hub_thickness_mm - 0.01, top),
-            zcyl(0, 0, L.flange_radius_mm, a1, a1 + FLANGE_MM),
+            zcyl(0, 0, L.flange_radius_mm, a1, b0),
             zcyl(0, 0, L.flange_radius_mm, b1, top)]
     body.append(zcyl(L.post_x_mm, 0, L.post_d_mm / 2, top - 0.01, top + POST_H_MM))
     solid = Manifold.batch_boolean(body, OpType.Add)
