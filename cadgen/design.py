@@ -208,6 +208,10 @@ class Fabrication:
     max_arm_error_mm: float = spec(0.2, check=_between(0.0, 10.0),
                                    doc="largest allowed difference between an as-built flexor moment"
                                        " arm and the model's, at any pose of both pose sets")
+    # The simulation calls a fingertip grasp parallel within 2 deg (simulate.quasistatic).
+    max_constraint_error_deg: float = spec(2.0, check=_between(0.0, 45.0),
+                                           doc="largest allowed difference from 90 deg of theta1 + theta2"
+                                               " as the routed constraint tendon holds it, over the fingertip range")
 
 
 @dataclass(frozen=True)

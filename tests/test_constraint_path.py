@@ -5,7 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from cadgen.geometry.constraint_path import span, taut_set
+from cadgen.design import design_from_dict, load_design
+from cadgen.errors import DesignError, StageError
+from cadgen.geometry.constraint_path import Groove, check_constraint, span, taut_set
 
 RC = 3.0
 OPEN = (math.radians(20.0), math.radians(70.0))
@@ -61,3 +63,71 @@ def test_span_wraps_only_when_the_straight_line_would_pass_inside_the_cam():
     bx, by = 5.0 * math.cos(math.radians(20)) - RC * math.sin(math.radians(20)), \
         5.0 * math.sin(math.radians(20)) + RC * math.cos(math.radians(20))
     assert length == pytest.approx(math.hypot(bx + 5.0, by - RC))
+
+
+# --------------------------------------------------------------------------------------------
+# Grooves (the cams' sectors, on the body carrying them) and the gate
+
+
+def _tied_both() -> dict:
+    return {"palm": _rim(200.0), "proximal_j1": (6.0, RC), "proximal_j2": (-5.0, RC), "distal": _rim(-60.0)}
+
+
+def _design(limit_deg: float = 2.0):
+    tables = load_design("templates/default.toml").to_dict()
+    tables["fabrication"]["max_constraint_error_deg"] = limit_deg
+    tables["mandrels"]["constraint_r_mm"] = RC
+    return design_from_dict(tables, "t.toml")
+
+
+def test_grooves_covering_every_contact_arc_keep_the_line_wrapped():
+    # J1's cam on the palm, groove 100..210 deg (the arcs run from 90 + theta1 to the tie at 200);
+    # J2's on the distal link, groove -70..100 deg in its frame (90 - theta2 down to the tie at -60).
+    grooves = {"J1": Groove("proximal", math.radians(100.0), math.radians(210.0)),
+               "J2": Groove("distal", math.radians(-70.0), math.radians(100.0))}
+    out = taut_set(_tied_both(), RC, THETA1, OPEN, grooves)
+    assert out["wraps_everywhere"] and out["max_parallel_error_deg"] == pytest.approx(0.0, abs=1e-6)
+    assert out["cams"] == {"J1": {"body": "palm", "groove_deg": [100.0, 210.0]},
+                           "J2": {"body": "distal link", "groove_deg": [-70.0, 100.0]}}
+    assert not any(r["off_groove_j1"] or r["off_groove_j2"] for r in out["poses"])
+    check_constraint(_design(), out)  # passes: no exception
+
+
+def test_a_groove_on_the_wrong_body_is_left_by_the_line():
+    # J1's sector 105..205 deg covers every contact arc on the palm (90 + theta1 up to the tie at
+    # 200 deg). Carried by the proximal link instead, the arc in that link's frame starts at
+    # 90 deg at every pose (the line leaves along the link at y = rc): it lies off the groove
+    # everywhere, and the gate names J1 although the full-disc sum would read 90 deg.
+    for body, off in (("proximal", False), ("distal", True)):
+        grooves = {"J1": Groove(body, math.radians(105.0), math.radians(205.0))}
+        out = taut_set(_tied_both(), RC, THETA1, OPEN, grooves)
+        assert [r["off_groove_j1"] for r in out["poses"]] == [off] * len(THETA1)
+        assert out["max_parallel_error_deg"] == pytest.approx(0.0, abs=1e-6)
+    with pytest.raises(StageError) as exc:
+        check_constraint(_design(), out)
+    msg = str(exc.value)
+    assert "constraint tendon at J1" in msg and "runs off its cam's groove" in msg and "\n" not in msg
+
+
+def test_the_gate_refuses_a_line_that_runs_free_past_a_joint():
+    # Straight channel ends at J1 (as routed before the cams carried the line): the chord's arm is
+    # not rc, the held sum drifts by more than 2 deg and the gate names J1 and the field.
+    ends = {"palm": (-4.0, RC), "proximal_j1": (6.0, RC), "proximal_j2": (-5.0, RC), "distal": _rim(-60.0)}
+    out = taut_set(ends, RC, THETA1, OPEN)
+    with pytest.raises(StageError) as exc:
+        check_constraint(_design(), out)
+    msg = str(exc.value)
+    assert "constraint tendon at J1" in msg and "does not wrap its cam" in msg
+    assert "fabrication.max_constraint_error_deg = 2" in msg and "\n" not in msg
+    # The tolerance is the design's: a limit above the worst error lets the same line through.
+    check_constraint(_design(out["max_parallel_error_deg"] + 0.01), out)
+
+
+def test_max_constraint_error_deg_is_validated_in_one_line():
+    tables = load_design("templates/default.toml").to_dict()
+    assert load_design("templates/default.toml").fabrication.max_constraint_error_deg == 2.0
+    tables["fabrication"]["max_constraint_error_deg"] = -1.0
+    with pytest.raises(DesignError) as exc:
+        design_from_dict(tables, "bad.toml")
+    msg = str(exc.value)
+    assert "fabrication.max_constraint_error_deg = -1: must be between 0 and 45" in msg and "\n" not in msg

@@ -36,7 +36,7 @@ from .exploded import render_exploded_finger, render_joint
 from .filecheck import check_written, clean
 from .gltf import GltfMesh, glb_bytes
 from .orient import choose, oriented, placement
-from .parts import constraint_channel_ends, geometry
+from .parts import constraint_channel_ends, constraint_grooves, geometry
 from .render import COLOURS, METAL, render_assembly, render_part
 from .slicer import slice_build
 from .validate import check_interference, check_joint_walls, check_mandrel_keys, check_mandrels_seated, check_solid
@@ -72,7 +72,8 @@ def gate(design: Design, assembly: Assembly, *, workers: int | None = None) -> d
         if isinstance(outcome, CadgenError):
             raise outcome
     *_walls, fitted, keys, worst, tendon, checked = outcomes
-    constraint = constraint_coupling(design, constraint_channel_ends(design, geometry(design, hw)))
+    constraint = constraint_coupling(design, constraint_channel_ends(design, geometry(design, hw)),
+                                     constraint_grooves(design))
     return {"constraint": constraint, "parts": {n: {"volume_mm3": round(s.volume(), 3), "triangles": len(meshes[n].faces)}
                                                 for n, s in solids.items()},
             "max_neighbour_overlap_mm3": round(worst, 6), "mandrels_in_pockets_overlap_mm3": fitted,

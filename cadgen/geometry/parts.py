@@ -19,6 +19,7 @@ from manifold3d import CrossSection, Manifold, OpType
 from ..design import Design
 from ..kinetics.travel import open_pose
 from . import features as f
+from .constraint_path import Groove
 from .exits import FLANGE_MM, bore_between, bore_from, exit_cuts, exits, line_of, post_shift, post_solids
 from .fits import hole_radius
 from .joint import JointLayout, Leg, joint_layout, pocket_top, spring_legs
@@ -669,6 +670,14 @@ def constraint_channel_ends(design: Design, geo: Geometry) -> dict[str, tuple[fl
     return {"palm": (float(x_palm), float(rc)), "proximal_j1": (float(q0[0]), float(q0[1])),
             "proximal_j2": (float(q1[0] - d.proximal_length_mm), float(q1[1])),
             "distal": (float(tie[0]), float(tie[1]))}
+
+
+def constraint_grooves(design: Design) -> dict[str, Groove]:
+    """Where each joint's constraint cam has its groove (:class:`constraint_path.Groove`): the
+    inner sector of the joint's mandrel puck at constraint_r, in the puck's body (the palm at J1,
+    the proximal link at J2)."""
+    (_, t1max), (_, t2max) = joint_ranges(design)
+    return {j: Groove("proximal", *_inner_sector(t)) for j, t in (("J1", t1max), ("J2", t2max))}
 
 
 def palm_flexor_limits(design: Design, geo: Geometry) -> tuple[float, float]:
