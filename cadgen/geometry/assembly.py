@@ -35,10 +35,16 @@ from .layout import PALM_BASE_DEPTH_MM, SCREW_ZONE_MM, extensor_pocket, joint_la
 from .link_room import link_room, max_r1_for_pocket_mm
 from .mandrel import JOINTS as MANDREL_JOINTS, place as place_mandrel, radius_limits
 from .mandrel_kit import tuning_kit
-from .parts import (CSG_OVERLAP_MM, EXTENSOR_BEND_MM, MOUNT_HOLE_DEPTH_MM, PAD_RECESS_MM, Hardware, Spring,
-                    constraint_channel_ends, distal_link, distal_ties, geometry, joint_legs, mandrel_part,
+from .constraint_cams import PLATE_TAB_MM, PLATE_TAP_DEPTH_MM, constraint_layout
+from .parts import (CONSTRAINT_ANCHOR_DEPTH_MM, CSG_OVERLAP_MM, EXTENSOR_BEND_MM, MOUNT_HOLE_DEPTH_MM,
+                    PAD_RECESS_MM, Hardware, Spring,
+                    constraint_cam_plate, constraint_channel_ends, distal_link, distal_ties, geometry, joint_legs, mandrel_part,
                     pad_intervals, palm, palm_aux_layout, palm_flexor_limits, palm_flexor_run, proximal_link)
 
+#: Thread of the cam plate's M2 screws in the distal link's foot, at least (mm).
+PLATE_THREAD_MM = 2.5
+#: Name of the constraint tendon's J2 cam plate (:mod:`cadgen.geometry.constraint_cams`).
+CAM_PLATE = "constraint_cam_j2"
 #: Tendon left at each tied end for the knot (mm); every tendon has two ends.
 TIE_OFF_MM = 30.0
 #: Flexor length from the palm's bottom face to the motor's spool, below the palm (mm), for the
@@ -57,8 +63,6 @@ TENSION_SCREW_MIN_REACH_MM = 4.0
 TENSION_SCREW_MAX_REACH_MM = 12.0
 #: Thread of the constraint anchor screw past the tendon channel (mm).
 ANCHOR_THREAD_PAST_CHANNEL_MM = 3.0
-#: Material left under the anchor's tapped hole, above the palm's bottom face (mm).
-TAP_FLOOR_MM = 1.0
 #: Gap kept between a screw's tip and the bottom of its tapped hole (mm).
 SCREW_BOTTOM_GAP_MM = 0.5
 #: How far a cutting solid reaches past the faces it cuts, so booleans leave no skin (mm).
@@ -145,9 +149,10 @@ def tendon_paths(design: Design, hw: Hardware, extensor_spring, motor_lead_mm: f
     outer common tangent sqrt(L1^2 - (r1 - r2)^2) between them (s = (r1 - r2) / L1), the palm's
     run to the bend, the 90 deg bend and the drop to the spring pocket, plus the pocket length the
     spring leaves at the open pose (screw fully out).
-    constraint: the palm's channel from the anchor screw, the free span past J1's cam, the
-    proximal link's channel, the free span past J2's cam (each as the routed line runs at the
-    open pose, :mod:`cadgen.geometry.constraint_path`) and the distal tie bore.
+    constraint: the palm's run from the anchor screw's axis to the J1 cam, its wrap there, the
+    free span along the proximal link, its wrap on the distal link's cam (each as the routed
+    line runs at the open pose, :mod:`cadgen.geometry.constraint_path`) and the tie bore through
+    the tine (:mod:`cadgen.geometry.constraint_cams`).
     """
     d, m = design.dimensions, design.mandrels
     geo = geometry(design, hw)
@@ -173,9 +178,11 @@ def tendon_paths(design: Design, hw: Hardware, extensor_spring, motor_lead_mm: f
     extensor = (tie + r2 * (th2 - s) + math.sqrt(L1 ** 2 - (r1 - r2) ** 2) + r1 * (th1 + s)
                 + palm_run + in_pocket)
     ends = constraint_channel_ends(design, geo)
-    constraint = ((aux.x_constraint - aux.x_anchor) + span(ends["palm"], ends["proximal_j1"], th1, rc)[0]
+    cl = constraint_layout(design, geo)
+    tie_bore = math.sqrt(max(cl.tine_r_mm ** 2 - rc ** 2, 0.0))
+    constraint = (cl.anchor_s_mm + span(ends["palm"], ends["proximal_j1"], th1, rc)[0]
                   + (ends["proximal_j2"][0] + L1 - ends["proximal_j1"][0])
-                  + span(ends["proximal_j2"], ends["distal"], th2, rc)[0] + tie)
+                  + span(ends["proximal_j2"], ends["distal"], th2, rc)[0] + tie_bore)
     return {"flexor": flexor, "extensor": extensor, "constraint": constraint}
 
 
@@ -228,6 +235,7 @@ def build_assembly(design: Design, chosen: ChosenParts, *, with_drive: bool = Tr
         PrintedPart("proximal_link", 2, proximal_link(design, hw), "one per finger (identical prints)"),
         PrintedPart("distal_link", 2, distal_link(design, hw), "one per finger (identical prints)"),
         *fitted_mandrels(design, hw),
+        cam_plate_part(design, hw),
         PrintedPart("spool", 1, drive.parts.spool, f"on the {chosen.actuator.actuator.part_id} horn: two drums"
                     f" of line radius {sp.line_radius_mm:g} mm, tie-off post"),
         PrintedPart("motor_bracket", 1, drive.bracket, f"holds the {chosen.actuator.actuator.part_id} by its case"
@@ -255,14 +263,20 @@ def build_assembly(design: Design, chosen: ChosenParts, *, with_drive: bool = Tr
     nut = [n for n in load.nuts() if n.thread == "M3"]
     if not nut:
         raise StageError("build", "extensor tensioning screw: no M3 nut in the catalog")
-    # Constraint anchor: screwed into the tapped hole from the palm's top face; the tendon winds on it.
-    h0 = design.dimensions.palm_thickness_mm / 2
+    # Constraint anchor: screwed into its tapped hole from the palm's -z face across the run's
+    # channel; the tendon winds on it (cadgen.geometry.constraint_cams).
     geo = geometry(design, hw)
-    # The screw enters at the boss's top (y = rc + boss_r) and must cross the channel (y = rc) by
-    # ANCHOR_THREAD_PAST_CHANNEL_MM of thread, without bottoming in the tapped hole (to y = -h0 + TAP_FLOOR_MM).
-    tap_depth = design.mandrels.constraint_r_mm + geo.boss_r + h0 - TAP_FLOOR_MM
-    anchor = _screw("M3", geo.boss_r + ANCHOR_THREAD_PAST_CHANNEL_MM, tap_depth - SCREW_BOTTOM_GAP_MM,
+    cl = constraint_layout(design, geo)
+    # It must cross the channel (plane z_j1) by ANCHOR_THREAD_PAST_CHANNEL_MM of thread without
+    # bottoming in the tapped hole.
+    to_channel = cl.z_j1 + geo.channel_r + geo.palm_half_z
+    anchor = _screw("M3", to_channel + ANCHOR_THREAD_PAST_CHANNEL_MM, CONSTRAINT_ANCHOR_DEPTH_MM - SCREW_BOTTOM_GAP_MM,
                     "constraint tendon anchor screw")
+    # The J2 cam plate's screws: through the plate's tab, PLATE_THREAD_MM into the foot, short of
+    # the tapped hole's bottom.
+    through = PLATE_TAB_MM
+    plate_screw = _screw("M2", through + PLATE_THREAD_MM, through + PLATE_TAP_DEPTH_MM - SCREW_BOTTOM_GAP_MM,
+                         "constraint cam plate screw")
     mount = _screw("M3", MOUNT_PLATE_MM + MOUNT_THREAD_ENGAGEMENT_MM,
                    MOUNT_PLATE_MM + MOUNT_HOLE_DEPTH_MM - SCREW_BOTTOM_GAP_MM, "mounting screw")
     for _finger in ("right", "left"):
@@ -271,7 +285,10 @@ def build_assembly(design: Design, chosen: ChosenParts, *, with_drive: bool = Tr
         vit.append(Vitamin("nut", min(nut, key=lambda n: n.part_id).part_id, 1,
                            "captive nut of the extensor tensioning screw (slid in from the palm's side face"
                            " to the end of its trap: centred on the screw axis)"))
-        vit.append(Vitamin("screw", anchor.part_id, 1, "constraint tendon anchor (tendon wound on it)"))
+        vit.append(Vitamin("screw", anchor.part_id, 1, "constraint tendon anchor (tendon wound on it), into"
+                                                        " its tapped hole from the palm's -z face"))
+        vit.append(Vitamin("screw", plate_screw.part_id, 2, "constraint cam plate to the distal link (M2, from below,"
+                                                             " into the distal link's foot)"))
     for _side in ("right", "left"):
         vit.append(Vitamin("screw", mount.part_id, 1, f"bracket to palm: up through the bracket's pillar (head on"
                                                       f" its {MOUNT_PLATE_MM:g} mm top plate) into the palm's"
@@ -315,6 +332,13 @@ def fitted_mandrels(design: Design, hw: Hardware) -> tuple[PrintedPart, ...]:
     return tuple(out)
 
 
+def cam_plate_part(design: Design, hw: Hardware) -> PrintedPart:
+    """The constraint tendon's J2 cam plate (distal frame), one per finger."""
+    return PrintedPart(CAM_PLATE, 2, constraint_cam_plate(design, hw),
+                       f"constraint tendon's cam at J2 (rc = {design.mandrels.constraint_r_mm:.3f} mm), one per"
+                       " finger: screwed under the distal link with two M2 screws once the joint is assembled")
+
+
 def mandrel_frames(design: Design) -> dict[str, tuple[str, float]]:
     """Mandrel part name -> (the body carrying it, x of its joint in that body's frame)."""
     d = design.dimensions
@@ -328,6 +352,8 @@ def bodies_with_mandrels(design: Design, assembly: Assembly, both_fingers: bool 
     ``both_fingers`` is False (the right finger's only, for the right finger's flexor plane)."""
     parts = {p.name: p.solid for p in assembly.printed}
     out = {name: parts[name] for name in ("palm", "proximal_link", "distal_link")}
+    if CAM_PLATE in parts:
+        out["distal_link"] = out["distal_link"] + parts[CAM_PLATE]
     for name, (body, jx) in mandrel_frames(design).items():
         if name not in parts:
             continue
@@ -345,6 +371,7 @@ def _fingers_only(design: Design, chosen: ChosenParts, hw: Hardware) -> Assembly
         PrintedPart("proximal_link", 2, proximal_link(design, hw), "one per finger (identical prints)"),
         PrintedPart("distal_link", 2, distal_link(design, hw), "one per finger (identical prints)"),
         *fitted_mandrels(design, hw),
+        cam_plate_part(design, hw),
     )
     return Assembly(printed=printed, vitamins=(), hardware=hw, chosen=chosen, drive=None)
 
@@ -383,6 +410,8 @@ def placed(design: Design, assembly: Assembly, theta1: float, theta2: float,
     j2x, j2y = j1x + d.proximal_length_mm * math.cos(theta1), d.proximal_length_mm * math.sin(theta1)
     right = [("proximal_link", _place(parts["proximal_link"], j1x, 0.0, theta1)),
              ("distal_link", _place(parts["distal_link"], j2x, j2y, theta1 + theta2))]
+    if CAM_PLATE in parts:
+        right.append((CAM_PLATE, _place(parts[CAM_PLATE], j2x, j2y, theta1 + theta2)))
     if with_hardware:
         for name, s in joint_hardware(design, assembly.hardware, "proximal").items():
             right.append((name, _place(s, j1x, 0.0, theta1)))

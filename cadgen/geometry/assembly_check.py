@@ -36,10 +36,11 @@ from ..kinetics.travel import THETA1_MAX_DEG, THETA2_MAX_DEG, THETA2_MIN_DEG, op
 from . import features as f
 from .assembly import bodies_with_mandrels, joint_hardware, mandrel_frames
 from .channels import bores
+from .constraint_cams import constraint_layout
 from .fits import flat_radius
 from .joint import Leg, joint_layout
 from .layout import PALM_BASE_DEPTH_MM
-from .parts import (M3_HEAD_D_MM, M3_HEAD_H_MM, M3_NUT_AF_MM, M3_NUT_T_MM, M3_TAP_MM, MOUNT_HOLE_DEPTH_MM,
+from .parts import (CONSTRAINT_ANCHOR_DEPTH_MM, M3_HEAD_D_MM, M3_HEAD_H_MM, M3_NUT_AF_MM, M3_NUT_T_MM, M3_TAP_MM, MOUNT_HOLE_DEPTH_MM,
                     PAD_RECESS_MM, Hardware, _distal_flexor, _proximal_flexor, geometry, joint_legs,
                     mandrel_sweep_solid, pad_intervals, palm_aux_layout)
 from .validate import contains, ring_points
@@ -175,11 +176,10 @@ def _palm_insertions(design: Design, hw: Hardware, solids: dict[str, Manifold]) 
     head = f.rod((pa.x_drop, bottom - up, z), (pa.x_drop, bottom + M3_HEAD_H_MM - e, z), M3_HEAD_D_MM / 2 - e)
     shank = f.rod((pa.x_drop, bottom - up, z), (pa.x_drop, pa.nut_y - M3_NUT_T_MM, z), 1.5 - e)
     out.append(Insertion("palm", "extensor tensioning screw", "screw", (0.0, 1.0, 0.0), head + shank, palm))
-    # Constraint anchor screw: down along -y into its tapped hole (the core must pass).
-    rc = design.mandrels.constraint_r_mm
-    top = rc + geo.boss_r
-    swept = f.rod((pa.x_anchor, top + up, z), (pa.x_anchor, -d.palm_thickness_mm / 2 + 1.0 + e, z), M3_TAP_MM / 2 - e)
-    out.append(Insertion("palm", "constraint anchor screw", "screw", (0.0, -1.0, 0.0), swept, palm))
+    # Constraint anchor screw: along +z from the palm's -z face into its tapped hole (the core must pass).
+    ax, ay = constraint_layout(design, geo).anchor_xy + np.array([d.palm_length_mm / 2, 0.0])
+    swept = f.zcyl(ax, ay, M3_TAP_MM / 2 - e, -geo.palm_half_z - up, -geo.palm_half_z + CONSTRAINT_ANCHOR_DEPTH_MM - e)
+    out.append(Insertion("palm", "constraint anchor screw", "screw", (0.0, 0.0, 1.0), swept, palm))
     xb = d.palm_length_mm / 2 + lay.knuckle_r_mm
     for x in (-(xb - 4.0), xb - 4.0):
         swept = f.rod((x, bottom - up, 0.0), (x, bottom + MOUNT_HOLE_DEPTH_MM - e, 0.0), M3_TAP_MM / 2 - e)

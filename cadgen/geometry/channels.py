@@ -21,10 +21,12 @@ from ..design import Design
 from ..errors import StageError
 from .layout import PALM_BASE_DEPTH_MM, extensor_pocket
 from .parts import (EXTENSOR_BEND_MM, M3_CLEAR_MM, M3_HEAD_D_MM, M3_HEAD_H_MM, M3_NUT_AF_MM, M3_NUT_T_MM,
-                    M3_TAP_MM, MOUNT_HOLE_DEPTH_MM, ROUTE_LEAD_MM, Geometry, Hardware,
+                    M3_TAP_MM, MOUNT_HOLE_DEPTH_MM, ROUTE_LEAD_MM, CONSTRAINT_ANCHOR_DEPTH_MM,
+                    Geometry, Hardware,
                     _aux_lines_proximal, distal_ties, geometry, palm_aux_layout, palm_flexor_limits,
                     flexor_exits, palm_flexor_run)
 from .exits import line_of, post_shift
+from .constraint_cams import ANCHOR_TAP_R_MM, PLATE_TAP_DEPTH_MM, PLATE_TAP_R_MM, cam_plate_layout, constraint_layout
 from .validate import contains, ring_points
 
 #: Spacing of the centre-line samples along a bore (mm).
@@ -106,18 +108,26 @@ def bores(design: Design, hw: Hardware) -> list[Bore]:
     m = design.mandrels
     out = []
 
-    # Proximal link: extensor and constraint channels from the bar's end at J1 to J2's slot.
-    ext, con = _aux_lines_proximal(design, geo)
-    for name, (q0, q1) in (("extensor", ext), ("constraint", con)):
+    # Proximal link: the extensor's channel from the bar's end at J1 to J2's slot (the constraint
+    # tendon runs free below the link: cadgen.geometry.constraint_cams).
+    ext, _con = _aux_lines_proximal(design, geo)
+    for name, (q0, q1) in (("extensor", ext),):
         x_end = L1 - geo.cut_r - 0.1  # rings beyond this may open into J2's mandrel slot
         span = float(np.linalg.norm(q1 - q0))
         end = span * (q1[0] - x_end) / (q1[0] - q0[0])
         out.append(_bore("proximal_link", f"{name} channel", _segment(q0, q1, ch, 0.3, end)))
 
-    # Distal link: the two tie-off bores up to their knot seats (the flare beyond q1, flat in
-    # the aux plane, opens to the side by design: the knot sits in it).
-    for name, (q0, q1) in zip(("extensor", "constraint"), distal_ties(design, geo)):
+    # Distal link: the extensor's tie-off bore up to its knot seat (the flare beyond q1, flat in
+    # the aux plane, opens to the side by design: the knot sits in it); the constraint's tie bore
+    # through the tine, from the cam's cut to where it leaves the tine (the knot sits there).
+    for name, (q0, q1) in zip(("extensor",), distal_ties(design, geo)):
         out.append(_bore("distal_link", f"{name} tie-off bore", _segment(q0, q1, ch, 0.3, 0.0)))
+    cl = constraint_layout(design, geo)
+    out += _constraint_bores(cl, geo, j1, design.fabrication.min_wall_mm)
+    cp = cam_plate_layout(design, geo, geo.e_dist)
+    for k, (x, y) in enumerate(cp.screws):
+        out.append(_bore("distal_link", f"cam plate screw hole {k + 1} in the foot",
+                         _segment((x, y, cp.z_lap), (x, y, cp.z_lap + PLATE_TAP_DEPTH_MM), PLATE_TAP_R_MM, 0.3, 0.3)))
 
     # Flexor: the straight bores into the exit posts (palm: from the bottom face; proximal link:
     # between t1's and t2's posts; distal link: from t3's post out to the knot's seat).
@@ -161,21 +171,54 @@ def bores(design: Design, hw: Hardware) -> list[Bore]:
                      _segment((pa.x_drop, bottom, z), (pa.x_drop, pocket_bottom, z), M3_CLEAR_MM / 2, 0.3, 0.1),
                      openings=(nut, head)))
 
-    # Palm, constraint: channel from the mandrel's slot to the anchor screw across it.
-    rc = m.constraint_r_mm
-    tap = M3_TAP_MM / 2
-    out.append(_bore("palm", "constraint channel", _segment((pa.x_constraint, rc, z), (pa.x_anchor, rc, z), ch),
-                     openings=(_mandrel_slot(geo, j1), _ycyl_opening(pa.x_anchor, z, tap + 0.02, -1e9, 1e9))))
     h0 = d.palm_thickness_mm / 2
-    out.append(_bore("palm", "constraint anchor screw hole",
-                     _segment((pa.x_anchor, -h0 + 1.0, z), (pa.x_anchor, rc + geo.boss_r, z), tap, 0.1, 0.3),
-                     openings=(lambda p: (np.abs(p[:, 1] - rc) <= ch + 0.02) & (p[:, 0] >= pa.x_anchor - 0.02),)))
-
+    tap = M3_TAP_MM / 2
     # Palm, M3 mounting holes (blind, up from the bottom face in the mid-plane).
     xb = j1 + lay.knuckle_r_mm
     for x in (-(xb - 4.0), xb - 4.0):
         out.append(_bore("palm", f"M3 mounting hole at x = {x:.1f} mm",
                          _segment((x, bottom, 0.0), (x, bottom + MOUNT_HOLE_DEPTH_MM, 0.0), tap, 0.3, 0.1)))
+    return out
+
+
+def _constraint_bores(cl, geo: Geometry, j1: float, wall_mm: float) -> list[Bore]:
+    """The constraint tendon's bores (:mod:`cadgen.geometry.constraint_cams`): the palm's run from
+    the J1 puck's pocket to its anchor screw and the screw's tapped hole across it; the distal
+    link's tie bore through the tine, from the cam's cut out to the tine's edge."""
+    ch, s = cl.channel_r_mm, cl.slot_mm / 2
+    zp = geo.palm_half_z
+    start = np.array(cl.rim(cl.depart_rad))
+    u = cl.depart_dir
+    pocket_r = geo.lay.knuckle_r_mm + 0.2
+    # Along the run, where it leaves the puck's pocket: |start + t u| = pocket_r.
+    t0 = math.sqrt(max(pocket_r ** 2 - cl.rc_mm ** 2, 0.0))
+    ax, ay = cl.anchor_xy + np.array([j1, 0.0])
+    run0 = np.array([j1 + start[0] + u[0] * t0, start[1] + u[1] * t0, cl.z_j1])
+    run1 = np.array([ax, ay, cl.z_j1])
+    screw = _zcyl_opening(ax, ay, ANCHOR_TAP_R_MM + 0.02, -1e9, 1e9)
+    pocket = _zcyl_opening(j1, 0.0, pocket_r, -1e9, 1e9)
+
+    def in_run(p):
+        q = p[:, :2] - np.array([j1 + start[0], start[1]])
+        along = q @ u
+        side = np.abs(q @ np.array([-u[1], u[0]]))
+        return (side <= ch + 0.02) & (np.abs(p[:, 2] - cl.z_j1) <= s + 0.02) & (along >= 0.0)
+
+    out = [_bore("palm", "constraint run to its anchor screw",
+                 _segment(run0, run1, ch, 0.3, ANCHOR_TAP_R_MM + 0.1), openings=(pocket, screw)),
+           _bore("palm", "constraint anchor screw hole",
+                 _segment((ax, ay, -zp), (ax, ay, -zp + CONSTRAINT_ANCHOR_DEPTH_MM), ANCHOR_TAP_R_MM, 0.3, 0.3),
+                 openings=(in_run,))]
+    tie0 = np.array([*cl.rim(cl.tie_rad), cl.z_j2])
+    v = np.array([*cl.tie_dir, 0.0])
+    # Walled as far as a full wall stays inside the tine's flange disc (the bore leaves tangent to
+    # the cam, at distance sqrt(rc^2 + t^2) from J2); beyond, it opens at the flange's edge, where
+    # the knot bears.
+    reach = cl.tine_r_mm - ch - wall_mm - 0.05
+    length = max(math.sqrt(max(reach ** 2 - cl.rc_mm ** 2, 0.0)), 1.0)
+    arc = _zcyl_opening(0.0, 0.0, cl.rc_mm + ch + 0.05, cl.z_j2 - s - 0.02, cl.z_j2 + s + 0.02)
+    out.append(_bore("constraint_cam_j2", "constraint tie bore through the cam plate",
+                     _segment(tie0, tie0 + v * length, ch, 0.4, 0.0), openings=(arc,)))
     return out
 
 
@@ -216,7 +259,7 @@ def check_palm_flexor_layout(design: Design, hw: Hardware) -> None:
         t0x = design.routing.t0_mm[0]
         j1 = design.dimensions.palm_length_mm / 2
         why = ("it lies in the left finger's proximal joint zone, where the palm has no bar" if x0 < lo - 1e-9
-               else "it cuts the constraint anchor screw and the extensor spring pocket")
+               else "it comes within a wall of the extensor's drop and spring pocket")
         raise StageError("build", f"palm: flexor channel through routing point t0 runs at x = {x0:.2f} .. {x1:.2f} mm"
                                   f" (palm frame), outside {lo:.2f} .. {hi:.2f} mm where the palm can carry it"
                                   f" with a {design.fabrication.min_wall_mm:g} mm wall: {why}"

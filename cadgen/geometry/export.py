@@ -73,7 +73,7 @@ def gate(design: Design, assembly: Assembly, *, workers: int | None = None) -> d
             raise outcome
     *_walls, fitted, keys, worst, tendon, checked = outcomes
     constraint = constraint_coupling(design, constraint_channel_ends(design, geometry(design, hw)),
-                                     constraint_grooves(design))
+                                     constraint_grooves(design, geometry(design, hw)))
     return {"constraint": constraint, "parts": {n: {"volume_mm3": round(s.volume(), 3), "triangles": len(meshes[n].faces)}
                                                 for n, s in solids.items()},
             "max_neighbour_overlap_mm3": round(worst, 6), "mandrels_in_pockets_overlap_mm3": fitted,

@@ -51,9 +51,10 @@ KEY_SLOPE_MARGIN_MM = 0.05
 #: Overlap of the puck's layers (mm), so they fuse into one body.
 LAYER_OVERLAP_MM = 0.01
 #: Joints: name in the BOM, the body carrying the mandrel, the key's direction in that body's
-#: frame (J1: down into the palm's base; J2: back along the proximal link, between the
-#: extensor's and the constraint tendon's channels).
-JOINTS = {"proximal": ("mandrel_j1", "palm", -math.pi / 2), "distal": ("mandrel_j2", "proximal_link", math.pi)}
+#: frame (J1: into the palm, inboard and a little down, between the constraint tendon's fan
+#: above and its run to the anchor below (cadgen.geometry.constraint_cams); J2: back along the
+#: proximal link, between the extensor's channel and the line of the old constraint channel).
+JOINTS = {"proximal": ("mandrel_j1", "palm", math.radians(200.0)), "distal": ("mandrel_j2", "proximal_link", math.pi)}
 
 
 @dataclass(frozen=True)
@@ -64,6 +65,7 @@ class MandrelLayout:
     joint: str  # "proximal" (J1) | "distal" (J2)
     z_face: float  # the body's outer face: the puck's bottom
     z_aux_bottom: float  # top of the bottom flange (bottom of the auxiliary slot)
+    z_key_top: float  # top of the key (J1: a wall below the auxiliary slot, whose extensor runs above it)
     z_aux_top: float
     z_flexor_bottom: float  # top of the middle flange
     z_ceiling: float  # top of the flexor groove: the pocket's ceiling
@@ -94,8 +96,9 @@ def mandrel_layout(design: Design, geo, joint: str) -> MandrelLayout:
         # Midway between the extensor's line (outer side, y = -r2) and the constraint's (y = rc).
         offset = -(design.mandrels.constraint_r_mm - design.mandrels.r2_mm) / 2  # key frame v = -y at angle pi
     head_u = r_f + slip / 2 + KEY_JAW_MM + KEY_HEAD_R_MM
+    key_top = lay.z_aux - s - (fab.min_wall_mm if joint == "proximal" else 0.0)
     return MandrelLayout(
-        joint=joint, z_face=face, z_aux_bottom=lay.z_aux - s, z_aux_top=lay.z_aux + s,
+        joint=joint, z_face=face, z_aux_bottom=lay.z_aux - s, z_key_top=key_top, z_aux_top=lay.z_aux + s,
         z_flexor_bottom=lay.z_flexor - s, z_ceiling=lay.z_flexor + s, flange_r_mm=r_f,
         pocket_r_mm=r_f + slip / 2 * POLYGON_FACTOR, key_angle_rad=angle, key_offset_mm=offset,
         key_head_u_mm=head_u, slip_mm=slip, tendon_d_mm=fab.tendon_diameter_mm,
@@ -155,7 +158,8 @@ def mandrel_solid(ml: MandrelLayout, r_mm: float, inner_sector) -> Manifold:
     e = LAYER_OVERLAP_MM
     flange = f.circle(0.0, 0.0, ml.flange_r_mm)
     layers = [
-        f.prism(flange + _key_outline(ml, 0.0), ml.z_face, ml.z_aux_bottom),
+        f.prism(_key_outline(ml, 0.0), ml.z_face, ml.z_key_top),
+        f.prism(flange, ml.z_face, ml.z_aux_bottom),
         f.prism(_cam(r_mm, ml.constraint_r_mm, half_d, inner_sector), ml.z_aux_bottom - e, ml.z_aux_top + e),
         f.prism(flange, ml.z_aux_top, ml.z_flexor_bottom),
         f.prism(f.circle(0.0, 0.0, r_mm - half_d), ml.z_flexor_bottom - e, ml.z_ceiling),
@@ -171,7 +175,8 @@ def mandrel_sweep(ml: MandrelLayout, r_mm: float, inner_sector, reach_mm: float,
     z0 = ml.z_face - reach_mm
     flange = f.circle(0.0, 0.0, ml.flange_r_mm - inset_mm)
     parts = [
-        f.prism(flange + _key_outline(ml, -inset_mm), z0, ml.z_aux_bottom - inset_mm),
+        f.prism(_key_outline(ml, -inset_mm), z0, ml.z_key_top - inset_mm),
+        f.prism(flange, z0, ml.z_aux_bottom - inset_mm),
         f.prism(flange, z0, ml.z_flexor_bottom - inset_mm),
         f.prism(_cam(r_mm, ml.constraint_r_mm, half_d + inset_mm, inner_sector), z0, ml.z_aux_top - inset_mm),
         f.prism(f.circle(0.0, 0.0, r_mm - half_d - inset_mm), z0, ml.z_ceiling - inset_mm),
@@ -184,7 +189,7 @@ def pocket_cut(ml: MandrelLayout, jx: float, overshoot_mm: float, overlap_mm: fl
     below the outer face up to the ceiling, and the key's outline plus the fit through the bottom
     flange's height."""
     pocket = f.zcyl(0.0, 0.0, ml.pocket_r_mm, ml.z_face - overshoot_mm, ml.z_ceiling)
-    key = f.prism(_key_outline(ml, ml.slip_mm / 2), ml.z_face - overshoot_mm, ml.z_aux_bottom + overlap_mm)
+    key = f.prism(_key_outline(ml, ml.slip_mm / 2), ml.z_face - overshoot_mm, ml.z_key_top + overlap_mm)
     return (pocket + key).translate((jx, 0.0, 0.0))
 
 

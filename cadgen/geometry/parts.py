@@ -19,6 +19,8 @@ from manifold3d import CrossSection, Manifold, OpType
 from ..design import Design
 from ..kinetics.travel import open_pose
 from . import features as f
+from .constraint_cams import (anchor_hole, cam_plate, cam_plate_layout, constraint_layout, foot, palm_cut,
+                              plate_screw_holes, puck_layer_cut)
 from .constraint_path import Groove
 from .exits import FLANGE_MM, bore_between, bore_from, exit_cuts, exits, line_of, post_shift, post_solids
 from .fits import hole_radius
@@ -62,6 +64,8 @@ PAD_MIN_LENGTH_MM, PAD_MIN_WIDTH_MM = 5.0, 3.0
 PAD_AUX_GAP_MM = 0.3
 #: Mounting holes: inboard of the extensor bend at each end of the palm (mm).
 MOUNT_HOLE_INSET_MM = 4.0
+#: Depth of the constraint anchor screw's tapped hole from the palm's -z face (mm).
+CONSTRAINT_ANCHOR_DEPTH_MM = 7.0
 #: Extra room between the constraint anchor's tap bore and the extensor's drop (mm), on top of
 #: the minimum wall (keeps the measured wall above the minimum after tessellation).
 ANCHOR_MARGIN_MM = 0.3
@@ -171,7 +175,11 @@ def mandrel_part(design: Design, hw: Hardware, joint: str, r_mm: float | None = 
     (_, t1max), (_, t2max) = joint_ranges(design)
     m = design.mandrels
     r = (m.r1_mm if joint == "proximal" else m.r2_mm) if r_mm is None else r_mm
-    return mandrel_solid(mandrel_layout(design, geo, joint), r, _inner_sector(t1max if joint == "proximal" else t2max))
+    solid = mandrel_solid(mandrel_layout(design, geo, joint), r, _inner_sector(t1max if joint == "proximal" else t2max))
+    if joint == "proximal":
+        # The palm-fixed constraint cam: a groove in the bottom flange (cadgen.geometry.constraint_cams).
+        solid = solid - puck_layer_cut(constraint_layout(design, geo))
+    return solid
 
 
 def _inner_sector(theta_max: float) -> tuple[float, float]:
@@ -352,7 +360,7 @@ def distal_ties(design: Design, geo: Geometry):
     h2 = design.dimensions.distal_thickness_mm / 2
     y_con = min(design.mandrels.constraint_r_mm, h2 - geo.boss_r)
     return [(np.array([geo.e_dist, y, z]), np.array([geo.e_dist + TIE_BORE_MM, y, z]))
-            for y in (-design.mandrels.r2_mm, y_con)]
+            for y in (-design.mandrels.r2_mm,)]
 
 
 def pad_intervals(design: Design, hw: Hardware) -> dict[str, tuple | None]:
@@ -391,15 +399,15 @@ def proximal_link(design: Design, hw: Hardware) -> Manifold:
     zf = geo.lay.z_flexor
     body = (body + f.capsule(a, b, geo.boss_r)
             + post_solids([ex["t1"], ex["t2"]], design=design, z_mm=zf, half_height_mm=_post_half_height(design, geo)))
-    aux_ext, aux_con = _aux_lines_proximal(design, geo)
-    for (q0, q1) in (aux_ext, aux_con):
+    aux_ext, _con = _aux_lines_proximal(design, geo)
+    for (q0, q1) in (aux_ext,):
         body = body + _flat_ended_boss(q0, q1, geo.boss_r)
     body = _clip_z(body, geo.lay.width_mm / 2)
     outline = body.slice(zf) - f.circle(L1, 0.0, geo.cut_r)
     cuts = [exit_cuts([ex["t1"], ex["t2"]], [bore_between(ex["t1"], ex["t2"], design=design)], design=design,
                       z_mm=zf, slot_mm=geo.lay.slot_mm, outline=outline, joints=[(0.0, 0.0, design.mandrels.r1_mm, _reach(design, "t1")),
                               (L1, 0.0, design.mandrels.r2_mm, _reach(design, "t2"))])]
-    for (q0, q1) in (aux_ext, aux_con):
+    for (q0, q1) in (aux_ext,):
         cuts.append(f.channel(q0 - (q1 - q0) / np.linalg.norm(q1 - q0) * 0.6, q1 + (q1 - q0) / np.linalg.norm(q1 - q0) * 2.0,
                               geo.channel_r, 1.0, flare_end=False))
     cuts.append(_mandrel_cuts(design, geo, "distal", L1))
@@ -512,8 +520,8 @@ def distal_link(design: Design, hw: Hardware) -> Manifold:
             exit_cuts([ex3], [bore_from(ex3, ROUTE_LEAD_MM + 0.5, design=design)], design=design, z_mm=zf,
                       slot_mm=geo.lay.slot_mm, outline=_clip_z(body, geo.lay.width_mm / 2).slice(zf),
                       joints=[(0.0, 0.0, design.mandrels.r2_mm, _reach(design, "t3"))])]
-    # Extensor (outer, y = -r2) and constraint (inner, y = +rc) tie-offs in the aux plane: a
-    # walled bore, then its flare as the knot seat, flat in the aux plane and open to the side.
+    # Extensor tie-off (outer, y = -r2) in the aux plane: a walled bore, then its flare as the
+    # knot seat, flat in the aux plane and open to the side.
     for q0, q1 in distal_ties(design, geo):
         body = body + _flat_ended_boss(q0, q1, geo.boss_r)
         cuts.append(_in_flexor_plane(geo, f.channel(q0 - [0.6, 0, 0], q1, geo.channel_r, geo.boss_r + FLARE_MARGIN_MM),
@@ -522,7 +530,18 @@ def distal_link(design: Design, hw: Hardware) -> Manifold:
     cuts.append(_knuckle_bores(design, geo, hw, 0.0, hw.distal_spring, a_d2))
     cuts.append(_pad_recess(h, pad_intervals(design, hw)["distal_link"]))
     body = _clip_z(body, geo.lay.width_mm / 2) + _knuckle(geo, 0.0)
-    return body - Manifold.batch_boolean(cuts, OpType.Add)
+    # The foot the constraint's J2 cam plate is screwed to from below, with its tapped holes
+    # (cadgen.geometry.constraint_cams).
+    cp = cam_plate_layout(design, geo, geo.e_dist)
+    cuts.append(plate_screw_holes(cp))
+    return body + foot(cp) - Manifold.batch_boolean(cuts, OpType.Add)
+
+
+def constraint_cam_plate(design: Design, hw: Hardware) -> Manifold:
+    """The constraint tendon's distal-fixed cam at J2, a printed plate screwed under the distal
+    link (distal frame; :mod:`cadgen.geometry.constraint_cams`)."""
+    geo = geometry(design, hw)
+    return cam_plate(constraint_layout(design, geo), cam_plate_layout(design, geo, geo.e_dist))
 
 
 def palm(design: Design, hw: Hardware) -> Manifold:
@@ -593,21 +612,12 @@ def _palm_right_joint(design: Design, hw: Hardware, geo: Geometry, j1: float, h0
     cuts.append(f.rod((xs, bottom - 0.1, z), (xs, bottom + M3_HEAD_H_MM, z),
                       hole_radius(M3_HEAD_D_MM, fab.running_clearance_mm)))
     cuts.append(nut_trap(design, geo, xs, pa.nut_y, z, zp))
-    # Constraint tendon: leaves its mandrel at the inner (top) tangent towards the palm centre;
-    # an M3 screw threaded across the channel is its adjustable anchor (the tendon winds on it).
-    rc = m.constraint_r_mm
-    x_c0, x_anchor = pa.x_constraint, pa.x_anchor
-    solid = solid + f.capsule((x_c0 - 0.5, rc, z), (x_anchor - 2.0, rc, z), geo.boss_r)
-    # The anchor screw's boss: a walled tap bore up to the channel boss's top (above the palm's
-    # top face the round channel boss alone would leave less than the wall beside the screw).
-    solid = solid + f.rod((x_anchor, 0.0, z), (x_anchor, rc + geo.boss_r, z),
-                          M3_TAP_MM / 2 + fab.min_wall_mm + ANCHOR_MARGIN_MM)
-    cuts.append(f.rod((x_c0, rc, z), (x_anchor, rc, z), geo.channel_r))
-    # The tapped hole, open upwards past everything the screw must be inserted through (t0's exit
-    # post and its flanges can stand above the constraint channel's boss).
-    ex0 = flexor_exits(design, geo)["t0"]
-    anchor_top = max(rc + geo.boss_r, ex0.centre[1] + ex0.radius_mm + FLANGE_MM + 1.0) + 1.0
-    cuts.append(f.rod((x_anchor, -h0 + 1.0, z), (x_anchor, anchor_top, z), M3_TAP_MM / 2))
+    # Constraint tendon: wraps the puck's cam in its own plane below the bars, leaves it into a
+    # channel down through the palm, where an M3 screw driven in from the -z face across the
+    # channel anchors it (the line winds on it) (cadgen.geometry.constraint_cams).
+    cl = constraint_layout(design, geo)
+    cuts.append(palm_cut(cl, j1))
+    cuts.append(anchor_hole(cl, j1, -zp, CONSTRAINT_ANCHOR_DEPTH_MM))
     return solid, Manifold.batch_boolean(cuts, OpType.Add)
 
 
@@ -635,8 +645,7 @@ class PalmAuxLayout:
     x_leave: float  # the extensor leaves the r1 mandrel's slot (bottom tangent at y = -r1)
     x_bend: float  # start of the extensor's 90 deg bend down
     x_drop: float  # axis of the extensor's drop, its spring pocket and the tensioning screw
-    x_constraint: float  # start of the constraint channel (inside the mandrel slot)
-    x_anchor: float  # axis of the constraint's anchor screw
+    x_anchor: float  # inboard limit of the palm's flexor channel: a screw's tap bore and a wall inboard of the extensor's drop
     nut_y: float  # mid-height of the tensioning screw's nut trap
 
 
@@ -648,7 +657,6 @@ def palm_aux_layout(design: Design, geo: Geometry) -> PalmAuxLayout:
     xb = x_leave - EXTENSOR_BEND_INSET_MM
     return PalmAuxLayout(
         x_leave=x_leave, x_bend=xb, x_drop=xb - EXTENSOR_BEND_MM,
-        x_constraint=j1 - math.sqrt(geo.cut_r ** 2 - m.constraint_r_mm ** 2) + 0.5,
         # inboard of the extensor's drop by the tap bore, a wall and the extensor channel: the
         # anchor screw runs down past the extensor's run (y = -r1) and must not cut into it
         x_anchor=xb - EXTENSOR_BEND_MM - geo.channel_r - design.fabrication.min_wall_mm - M3_TAP_MM / 2
@@ -659,25 +667,18 @@ def palm_aux_layout(design: Design, geo: Geometry) -> PalmAuxLayout:
 
 
 def constraint_channel_ends(design: Design, geo: Geometry) -> dict[str, tuple[float, float]]:
-    """Where the constraint tendon's channels end on either side of each joint (aux plane, mm), in
-    joint frames: ``palm`` and ``proximal_j1`` with J1 at the origin (palm and proximal frames),
-    ``proximal_j2`` and ``distal`` with J2 at the origin (proximal and distal frames). Between
-    these ends the line runs free past the joints' cams (:mod:`cadgen.geometry.constraint_path`)."""
-    d, rc = design.dimensions, design.mandrels.constraint_r_mm
-    x_palm = palm_aux_layout(design, geo).x_constraint - d.palm_length_mm / 2
-    _ext, (q0, q1) = _aux_lines_proximal(design, geo)
-    tie = distal_ties(design, geo)[1][0]
-    return {"palm": (float(x_palm), float(rc)), "proximal_j1": (float(q0[0]), float(q0[1])),
-            "proximal_j2": (float(q1[0] - d.proximal_length_mm), float(q1[1])),
-            "distal": (float(tie[0]), float(tie[1]))}
+    """Where the constraint line's free spans past the joints end, in joint frames (``palm`` and
+    ``proximal_j1`` with J1 at the origin, ``proximal_j2`` and ``distal`` with J2 at the origin):
+    its departure from the palm's cam towards the anchor, the middle of the span along the
+    proximal link, and its tie on the distal link's cam (:mod:`cadgen.geometry.constraint_cams`,
+    :mod:`cadgen.geometry.constraint_path`)."""
+    return constraint_layout(design, geo).line_ends(design.dimensions.proximal_length_mm)
 
 
-def constraint_grooves(design: Design) -> dict[str, Groove]:
-    """Where each joint's constraint cam has its groove (:class:`constraint_path.Groove`): the
-    inner sector of the joint's mandrel puck at constraint_r, in the puck's body (the palm at J1,
-    the proximal link at J2)."""
-    (_, t1max), (_, t2max) = joint_ranges(design)
-    return {j: Groove("proximal", *_inner_sector(t)) for j, t in (("J1", t1max), ("J2", t2max))}
+def constraint_grooves(design: Design, geo: Geometry) -> dict[str, Groove]:
+    """Where each joint's constraint cam has its groove (:class:`constraint_path.Groove`): on the
+    palm (the J1 puck) at J1 and on the distal link (its tine) at J2."""
+    return constraint_layout(design, geo).grooves()
 
 
 def palm_flexor_limits(design: Design, geo: Geometry) -> tuple[float, float]:

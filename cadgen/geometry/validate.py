@@ -226,10 +226,10 @@ def check_mandrels_seated(design: Design, solids: dict[str, Manifold]) -> dict[s
 
 
 def check_mandrel_keys(design: Design, hw: Hardware) -> dict[str, float]:
-    """The J2 mandrel's key runs back along the proximal link between the extensor's and the
-    constraint tendon's channels (aux plane) in the layer below them: its outline plus the fit
-    must keep a minimum wall (measured from the channel's round edge) to both. Returns the
-    smallest wall (mm) per channel."""
+    """The J2 mandrel's key runs back along the proximal link beside the extensor's channel (aux
+    plane) in the layer below it: its outline plus the fit must keep a minimum wall (measured from
+    the channel's round edge) to it. Returns the smallest wall (mm) per channel (the constraint
+    tendon runs below the link, :mod:`cadgen.geometry.constraint_cams`)."""
     geo = geometry(design, hw)
     fab = design.fabrication
     ml = mandrel_layout(design, geo, "distal")
@@ -240,14 +240,13 @@ def check_mandrel_keys(design: Design, hw: Hardware) -> dict[str, float]:
     ch, wall = geo.channel_r, fab.min_wall_mm
     dz = ch  # the key's top face lies at the channels' lowest point (half a slot below the plane)
     out = {}
-    for name, dy in (("extensor", np.min(pts[:, 1] - y_ext)), ("constraint", np.min(design.mandrels.constraint_r_mm
-                                                                                    - pts[:, 1]))):
+    for name, dy in (("extensor", np.min(pts[:, 1] - y_ext)),):
         gap = math.hypot(max(float(dy), 0.0), dz) - ch
         out[name] = round(gap, 4)
         if gap < wall - 1e-9:
             raise StageError("build", f"proximal_link: the J2 mandrel's key leaves {gap:.2f} mm of wall to the {name}"
-                                      f" channel (< {wall:g} mm): r2 = {design.mandrels.r2_mm:g} and constraint_r ="
-                                      f" {design.mandrels.constraint_r_mm:g} mm put the two channels too close together")
+                                      f" channel (< {wall:g} mm): r2 = {design.mandrels.r2_mm:g} mm puts the"
+                                      f" extensor's channel too close to the key")
     return out
 
 
