@@ -31,7 +31,8 @@ from .assembly_check import (check_fingers, check_insertions, check_legs, check_
                              check_tendons, insertions, measured_fits)
 from .drive_check import check_drive
 from .channels import check_channel_walls, check_exit_posts, check_palm_flexor_layout
-from .constraint_path import constraint_coupling
+from .constraint_line import check_constraint_line
+from .constraint_path import check_constraint, constraint_coupling
 from .exploded import render_exploded_finger, render_joint
 from .filecheck import check_written, clean
 from .gltf import GltfMesh, glb_bytes
@@ -67,13 +68,12 @@ def gate(design: Design, assembly: Assembly, *, workers: int | None = None) -> d
                          partial(_outcome, check_mandrel_keys, design, hw),
                          partial(_outcome, check_interference, design, hw, bodies),
                          partial(_outcome, _as_built_checked, design, assembly),
+                         partial(_outcome, _constraint_checked, design, hw, meshes),
                          partial(_outcome, assembly_check, design, assembly, solids, meshes)], workers)
     for outcome in outcomes:
         if isinstance(outcome, CadgenError):
             raise outcome
-    *_walls, fitted, keys, worst, tendon, checked = outcomes
-    constraint = constraint_coupling(design, constraint_channel_ends(design, geometry(design, hw)),
-                                     constraint_grooves(design, geometry(design, hw)))
+    *_walls, fitted, keys, worst, tendon, constraint, checked = outcomes
     return {"constraint": constraint, "parts": {n: {"volume_mm3": round(s.volume(), 3), "triangles": len(meshes[n].faces)}
                                                 for n, s in solids.items()},
             "max_neighbour_overlap_mm3": round(worst, 6), "mandrels_in_pockets_overlap_mm3": fitted,
@@ -92,6 +92,17 @@ def _as_built_checked(design: Design, assembly: Assembly) -> dict:
     tendon = as_built(design, assembly)
     check_arms(design, tendon)
     return tendon
+
+
+def _constraint_checked(design: Design, hw, meshes: dict) -> dict:
+    """The routed constraint tendon's coupling (:mod:`cadgen.geometry.constraint_path`), gated on
+    fabrication.max_constraint_error_deg, and its line checked against the meshes
+    (:mod:`cadgen.geometry.constraint_line`)."""
+    geo = geometry(design, hw)
+    doc = constraint_coupling(design, constraint_channel_ends(design, geo), constraint_grooves(design, geo))
+    check_constraint(design, doc)
+    return {**doc, "limit_deg": design.fabrication.max_constraint_error_deg,
+            "line_check": check_constraint_line(design, geo, meshes)}
 
 
 def assembly_check(design: Design, assembly: Assembly, solids: dict, meshes: dict) -> dict:
