@@ -34,9 +34,9 @@ from ..errors import StageError
 from ..kinetics.finger import pose_set
 from ..kinetics.travel import THETA1_MAX_DEG, THETA2_MAX_DEG, THETA2_MIN_DEG, open_pose
 from . import features as f
-from .assembly import bodies_with_mandrels, joint_hardware, mandrel_frames
+from .assembly import CAM_PLATE, bodies_with_mandrels, joint_hardware, mandrel_frames
 from .channels import bores
-from .constraint_cams import constraint_layout
+from .constraint_cams import FOOT_GAP_MM, cam_plate_layout, constraint_layout
 from .fits import flat_radius
 from .joint import Leg, joint_layout
 from .layout import PALM_BASE_DEPTH_MM
@@ -134,6 +134,8 @@ def insertions(design: Design, hw: Hardware, solids: dict[str, Manifold], vitami
         out.append(Insertion(dist_name, f"pin of the {joint} joint", "pin", (0.0, 0.0, -1.0), swept,
                              ((dist_name, solids[dist_name]), (prox_name, prox_in_dist))))
     out += _palm_insertions(design, hw, solids)
+    if CAM_PLATE in solids:
+        out.append(_cam_plate_insertion(design, hw, solids, up))
     # The printed mandrels: along +z from the outer face into their bodies' pockets.
     for name, (body, _jx) in mandrel_frames(design).items():
         if name not in solids:
@@ -185,6 +187,24 @@ def _palm_insertions(design: Design, hw: Hardware, solids: dict[str, Manifold]) 
         swept = f.rod((x, bottom - up, 0.0), (x, bottom + MOUNT_HOLE_DEPTH_MM - e, 0.0), M3_TAP_MM / 2 - e)
         out.append(Insertion("palm", f"mounting screw at x = {x:.1f} mm", "screw", (0.0, 1.0, 0.0), swept, palm))
     return out
+
+
+def _cam_plate_insertion(design: Design, hw: Hardware, solids: dict[str, Manifold], up: float) -> Insertion:
+    """The constraint's J2 cam plate along +z from below onto the distal link's foot, with the
+    proximal link beside it at the open pose (distal frame): its sweep is the shadow of each of
+    its two layers (plate, tab) from below up to where it comes to rest."""
+    geo = geometry(design, hw)
+    cl = constraint_layout(design, geo)
+    cp = cam_plate_layout(design, geo, geo.e_dist)
+    e = SWEEP_INSET_MM
+    h = cp.half_width - e
+    plate = f.circle(0.0, 0.0, cl.tine_r_mm - e) + f.rect(0.0, cp.x_foot - FOOT_GAP_MM - e, -h, h)
+    tab = f.rect(cp.x_foot - FOOT_GAP_MM - 0.5 + e, cp.x_end - e, -h, h)
+    swept = (f.prism(plate, cl.tine_z[0] - up, cl.tine_z[1] - e) + f.prism(tab, cl.tine_z[0] - up, cp.z_lap - e))
+    jx, theta = _joint_frames(design, "distal")
+    prox = solids["proximal_link"].translate((-jx, 0.0, 0.0)).rotate((0.0, 0.0, -math.degrees(theta)))
+    return Insertion("distal_link", "constraint cam plate onto the distal link's foot", "printed", (0.0, 0.0, 1.0),
+                     swept, (("distal_link", solids["distal_link"]), ("proximal_link", prox)))
 
 
 def _nut_prism(xs: float, nut_y: float, z: float, af: float, thickness: float) -> Manifold:
