@@ -13,6 +13,7 @@ from cadgen.geometry import features as f
 from cadgen.geometry import parts as P
 from cadgen.geometry.assembly import routing_bounds
 from cadgen.geometry.channels import bores, check_channel_walls, check_palm_flexor_layout
+from cadgen.geometry.constraint_cams import constraint_layout
 from cadgen.geometry.export import gate
 from cadgen.geometry.validate import check_solid, contains
 from cadgen.parts import assemble, hardware_for
@@ -32,35 +33,43 @@ def velo():
 def test_every_channel_and_bore_is_measured_and_walled(velo):
     design, hw, _solids, meshes = velo
     names = {(b.part, b.feature) for b in bores(design, hw)}
-    for feature in ("extensor channel", "constraint channel"):
-        assert ("proximal_link", feature) in names and ("palm", feature) in names
-    for feature in ("extensor tie-off bore", "constraint tie-off bore"):
-        assert ("distal_link", feature) in names
+    assert ("proximal_link", "extensor channel") in names and ("palm", "extensor channel") in names
+    assert ("distal_link", "extensor tie-off bore") in names
     for feature in ("flexor channel to the motor", "extensor spring pocket", "extensor tensioning screw bore",
-                    "constraint anchor screw hole"):
+                    "constraint run to its anchor screw", "constraint anchor screw hole"):
         assert ("palm", feature) in names
+    assert ("constraint_cam_j2", "constraint tie bore through the cam plate") in names
+    assert {n for p, n in names if p == "distal_link" and n.startswith("cam plate screw hole")} == {
+        "cam plate screw hole 1 in the foot", "cam plate screw hole 2 in the foot"}
+    # the constraint no longer runs in the links' auxiliary plane
+    assert not {n for _p, n in names if n in ("constraint channel", "constraint tie-off bore")}
     assert sum(1 for p, n in names if n.startswith("M3 mounting hole")) == 2
     check_channel_walls(design, hw, meshes)
 
 
-def _groove_check(design, hw, solids, meshes, gap_mm):
-    """A 0.6 mm wide groove over x in [30, 31] mm of the proximal link, gap_mm above the
-    constraint channel's surface (channel at y = rc = 3.0, radius 0.45), in the aux plane."""
+def _hole_beside_the_run(design, hw, solids, meshes, gap_mm):
+    """A 0.6 mm hole up from the palm's -z face, gap_mm beside the constraint's run to its anchor (channel
+    radius 0.45, in the J1 constraint plane), halfway from the puck's pocket to the screw."""
     geo = P.geometry(design, hw)
-    y0 = design.mandrels.constraint_r_mm + geo.channel_r + gap_mm
-    z = geo.lay.z_aux
-    groove = f.prism(f.rect(30.0, 31.0, y0, y0 + 3.0), z - 0.3, z + 0.3)
-    meshes = dict(meshes, proximal_link=check_solid("proximal_link", solids["proximal_link"] - groove))
+    cl = constraint_layout(design, geo)
+    u = cl.depart_dir
+    n = np.array([-u[1], u[0]])
+    # 1 mm past where the run leaves the puck's pocket (clear of the anchor screw's own wall)
+    t = math.sqrt((geo.lay.knuckle_r_mm + 0.2) ** 2 - cl.rc_mm ** 2) + 1.0
+    mid = np.array(cl.rim(cl.depart_rad)) + u * t + np.array([17.5, 0.0])
+    c = mid + n * (geo.channel_r + gap_mm + 0.3)
+    hole = f.zcyl(c[0], c[1], 0.3, -geo.palm_half_z - 1.0, cl.z_j1 + 0.3)  # open at the -z face
+    meshes = dict(meshes, palm=check_solid("palm", solids["palm"] - hole))
     check_channel_walls(design, hw, meshes)
 
 
-def test_thin_wall_beside_a_constraint_channel_is_caught(velo):
+def test_thin_wall_beside_the_constraint_run_is_caught(velo):
     design, hw, solids, meshes = velo
-    # 0.8 mm of wall left (< 1.2): the ring at radius 0.45 + 1.18 reaches into the groove
-    with pytest.raises(StageError, match=r"proximal_link: wall around the constraint channel is thinner than 1\.2 mm"):
-        _groove_check(design, hw, solids, meshes, 0.8)
-    # 1.3 mm of wall left: the same groove further out is not a thin wall
-    _groove_check(design, hw, solids, meshes, 1.3)
+    # 0.8 mm of wall left (< 1.2): the ring at radius 0.45 + 1.18 reaches into the hole
+    with pytest.raises(StageError, match=r"palm: wall around the constraint run to its anchor screw is thinner than 1\.2"):
+        _hole_beside_the_run(design, hw, solids, meshes, 0.8)
+    # 1.3 mm of wall left: the same hole further out is not a thin wall
+    _hole_beside_the_run(design, hw, solids, meshes, 1.3)
 
 
 def test_blocked_tie_off_bore_is_caught(velo):
@@ -73,20 +82,18 @@ def test_blocked_tie_off_bore_is_caught(velo):
         check_channel_walls(design, hw, meshes)
 
 
-def test_anchor_screw_clears_the_extensor_by_the_wall(velo):
+def test_anchor_screw_clears_the_mandrel_slots_by_the_wall(velo):
     design, hw, _solids, meshes = velo
     geo = P.geometry(design, hw)
-    pa = P.palm_aux_layout(design, geo)
-    # the extensor leaves the r1 = 2.4 mm mandrel's slot at J1 - sqrt(cut_r^2 - r1^2), runs
-    # 0.5 mm and bends down with a 3 mm radius; the anchor's M3 tap bore (radius 1.25) sits
-    # inboard of that drop by the channel radius 0.45, the 1.2 mm wall and the 0.3 mm margin
-    x_drop = 17.5 - math.sqrt(geo.cut_r ** 2 - 2.4 ** 2) - 0.5 - 3.0
-    assert pa.x_drop == pytest.approx(x_drop)
-    assert pa.x_anchor == pytest.approx(x_drop - 0.45 - 1.2 - 1.25 - 0.3)
-    # on the mesh: between the tap bore's edge and the extensor drop's edge, at the drop's top
-    z, y = geo.lay.z_aux, -design.mandrels.r1_mm - 3.0
-    between = np.array([[x, y, z] for x in np.linspace(pa.x_anchor + 1.3, x_drop - 0.5, 5)])
-    assert contains(meshes["palm"], between).all()
+    cl = constraint_layout(design, geo)
+    ax, ay = cl.anchor_xy
+    # the tap bore (radius 1.25) stands the slots' radius, the 1.2 mm wall and the 0.3 mm margin from J1
+    assert math.hypot(ax, ay) == pytest.approx(geo.cut_r + 1.2 + 1.25 + 0.3)
+    # on the mesh: between the slots' edge and the tap bore's edge, in both tendon planes
+    d = np.array([ax, ay]) / math.hypot(ax, ay)
+    for z in (geo.lay.z_aux, geo.lay.z_flexor):
+        between = np.array([[17.5 + d[0] * r, d[1] * r, z] for r in np.linspace(geo.cut_r + 0.1, geo.cut_r + 1.4, 5)])
+        assert contains(meshes["palm"], between).all()
 
 
 def _short_palm(design):
