@@ -46,7 +46,7 @@ def test_every_template_builds_with_catalog_parts_and_passes_the_gate(template):
     summary = gate(design, asm)
     assert summary["max_neighbour_overlap_mm3"] < 1.0
     assert {p.name: p.quantity for p in asm.printed} == {"palm": 1, "proximal_link": 2, "distal_link": 2,
-                                                         "mandrel_j1": 2, "mandrel_j2": 2,
+                                                         "mandrel_j1": 2, "mandrel_j2": 2, "constraint_cam_j2": 2,
                                                          "spool": 1, "motor_bracket": 1}
 
 
@@ -63,10 +63,10 @@ def test_vitamins_per_joint_and_finger(velo):
     count = {}
     for v in asm.vitamins:
         count[v.kind] = count.get(v.kind, 0) + v.quantity
-    # 2 fingers x 2 joints; one extensor spring, tensioning screw + nut, anchor screw per finger;
-    # 2 bracket-to-palm screws; 3 tendons and 2 pads per finger; the motor with 4 horn, 4 case
-    # and 4 robot-flange screws
-    assert count == {"bearing": 4, "pin": 4, "torsion_spring": 4, "extension_spring": 2, "screw": 6 + 12,
+    # 2 fingers x 2 joints; one extensor spring, tensioning screw + nut, constraint anchor screw
+    # and two cam plate screws per finger; 2 bracket-to-palm screws; 3 tendons and 2 pads per
+    # finger; the motor with 4 horn, 4 case and 4 robot-flange screws
+    assert count == {"bearing": 4, "pin": 4, "torsion_spring": 4, "extension_spring": 2, "screw": 10 + 12,
                      "nut": 2, "pad": 4, "tendon": 6, "actuator": 1}
     pin = next(v for v in asm.vitamins if v.kind == "pin")
     # press depth >= max(d, 2 d - bearing width) = 3.5, then spring room 11.5, running gap 0.3,
@@ -82,24 +82,18 @@ def test_constraint_and_flexor_lengths_by_hand(velo):
     paths = tendon_paths(design, asm.hardware, extension_spring(ext.part_id))
     th1, th2 = open_pose(design.model)  # 20 deg, 70 deg
     rc, L1 = design.mandrels.constraint_r_mm, design.dimensions.proximal_length_mm
-    # The palm's channel from the anchor to 0.5 mm inside the cam's slot (y = rc), the straight
-    # span past J1 to the proximal link's channel (from e_prox1 to 0.3 mm inside J2's slot, y =
-    # rc), the straight span past J2 to the distal tie bore (e_dist + 6 long, at y = h2 - boss_r
-    # where rc would put its boss proud of the inner face). The anchor sits inboard of J1 by:
-    # where the extensor leaves the r1 = 2.4 mandrel's slot (sqrt(cut_r^2 - r1^2)), 0.5 mm run,
-    # the 3 mm bend, then the extensor channel (0.45), the 1.2 mm wall, the M3 tap bore's radius
-    # (1.25) and the 0.3 mm margin. At the open pose neither span touches its cam (both lift off
-    # the cams once the joints flex: see tests/test_constraint_path.py), so each is a chord.
-    anchor = math.sqrt(geo.cut_r ** 2 - 2.4 ** 2) + 0.5 + 3.0 + 0.45 + 1.2 + 1.25 + 0.3
-    exit_palm = math.sqrt(geo.cut_r ** 2 - rc ** 2) - 0.5  # inboard of J1
-    x0, x1 = geo.e_prox1, L1 - geo.cut_r + 0.3
-    y_tie = min(rc, design.dimensions.distal_thickness_mm / 2 - geo.boss_r)
-
-    def chord(a, b, t):
-        return math.hypot(b[0] * math.cos(t) - b[1] * math.sin(t) - a[0], b[0] * math.sin(t) + b[1] * math.cos(t) - a[1])
-
-    hand = ((anchor - exit_palm) + chord((-exit_palm, rc), (x0, rc), th1) + (x1 - x0)
-            + chord((x1 - L1, rc), (geo.e_dist, y_tie), th2) + (geo.e_dist + 6.0))
+    # The palm's run from the anchor screw's axis to the J1 cam: the screw stands the slots'
+    # radius, a 1.2 mm wall, the M3 tap bore's radius (1.25) and a 0.3 mm margin from J1, on the
+    # tangent leaving the cam at 205 deg (theta1 up to 100 deg, 5 deg margin, 10 deg beyond); the
+    # wrap on the J1 cam from there to the tangent point at 90 + 20 deg; the free span along the
+    # proximal link (L1: tangent to both cams); the wrap on the J2 cam from 90 - 70 deg down to the
+    # tie at 90 - 90 - 5 - 10 = -15 deg; the tie bore out to the cam plate's flange (the knuckle's
+    # radius), tangent to the cam.
+    reach = geo.cut_r + 1.2 + 1.25 + 0.3
+    run = math.sqrt(reach ** 2 - rc ** 2)
+    k = geo.lay.knuckle_r_mm
+    hand = (run + rc * math.radians(205.0 - 110.0) + L1 + rc * math.radians(20.0 + 15.0)
+            + math.sqrt(k ** 2 - rc ** 2))
     assert paths["constraint"] == pytest.approx(hand, abs=1e-9)
     # flexor: 60 mm spool lead + palm channel from the bottom (y = -4.5 - 44) to t0 (y = 6) + the
     # kinetic path; straight segments alone bound the kinetic path from below
@@ -198,7 +192,8 @@ def test_build_writes_every_file_and_rebuilds_byte_identical(tmp_path):
     kit = [e["stl"] for e in summary["mandrel_kit"] if e["stl"]]
     assert len(kit) == 8  # velo-paper: r2 + 0.5 and + 1.0 lie beyond the search bounds
     assert [str(p) for p in files] == sorted(["assembly.stl", "assembly_closed.glb", "assembly_open.glb", "build.json",
-                                              "cadgen-manifest.json", "plate.3mf", "stl/distal_link.stl",
+                                              "cadgen-manifest.json", "plate.3mf", "stl/constraint_cam_j2.stl",
+                                              "stl/distal_link.stl",
                                               "stl/mandrel_j1.stl", "stl/mandrel_j2.stl", "stl/motor_bracket.stl",
                                               "stl/palm.stl", "stl/proximal_link.stl", "stl/spool.stl", *kit])
     for rel in files:

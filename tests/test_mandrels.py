@@ -16,6 +16,7 @@ from cadgen.design import load_design
 from cadgen.errors import StageError
 from cadgen.geometry.asbuilt import as_built
 from cadgen.geometry.assembly import narrowed_to_layout
+from cadgen.geometry.constraint_cams import constraint_layout
 from cadgen.geometry.validate import check_mandrel_keys
 from cadgen.kinetics.cost import CostConfig, cost, design_lengths
 from cadgen.simulate.quasistatic import simulate
@@ -184,3 +185,28 @@ def test_search_bounds_carry_the_mandrel_limits():
     with pytest.raises(StageError, match="J2 mandrel's key"):
         check_mandrel_keys(design.replace(mandrels=dataclasses.replace(design.mandrels, r2_mm=lo2 - 0.2)),
                            asm.hardware)
+
+
+def test_constraint_cams_measured_on_the_written_meshes(built):
+    # The constraint's J1 cam (the J1 puck's bottom flange, palm-fixed) and J2 cam (the cam plate
+    # screwed to the distal link) at their planes: the cam's edge is rc - d/2 (the line's centre
+    # runs at rc), the flanges beside the groove stand out to the knuckle's radius.
+    design, asm, out, summary = built
+    geo = geometry(design, asm.hardware)
+    cl = constraint_layout(design, geo)
+    half_d = design.fabrication.tendon_diameter_mm / 2
+    rc = design.mandrels.constraint_r_mm
+    for part, z in (("mandrel_j1", cl.z_j1), ("constraint_cam_j2", cl.z_j2)):
+        mesh = _seat_frame(asm, part, trimesh.load_mesh(out / "stl" / f"{part}.stl"))
+        radii = _radii_at(mesh, z)
+        assert abs(radii.min() + half_d - rc) <= 0.01, (part, radii.min() + half_d)
+        flange = _radii_at(mesh, z - cl.slot_mm / 2 - 0.3)  # below the groove: the full flange
+        assert flange.max() == pytest.approx(geo.lay.knuckle_r_mm, abs=0.01), part
+    # As built, the line wraps both cams at every pose of the fingertip range: the held sum is
+    # 90 deg and both arms are rc, on the palm at J1 and on the distal link at J2.
+    c = summary["constraint"]
+    assert c["wraps_everywhere"] and c["unresolved_poses"] == 0
+    assert c["max_parallel_error_deg"] <= 1e-6 <= c["limit_deg"]
+    assert c["arm_range_mm"] == {"J1": [rc, rc], "J2": [rc, rc]}
+    assert {j: v["body"] for j, v in c["cams"].items()} == {"J1": "palm", "J2": "distal link"}
+    assert c["line_check"]["poses"] == 21 and c["line_check"]["points_checked"] > 0
