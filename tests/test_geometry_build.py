@@ -200,8 +200,9 @@ def test_build_writes_every_file_and_rebuilds_byte_identical(tmp_path):
         assert (tmp_path / "a" / rel).read_bytes() == (tmp_path / "b" / rel).read_bytes(), rel
     with zipfile.ZipFile(io.BytesIO((tmp_path / "a" / "plate.3mf").read_bytes())) as z:
         model = z.read("3D/3dmodel.model").decode()
-    # palm, 2 proximal and 2 distal links, 2 + 2 mandrels, the spool and the motor bracket
-    assert model.count("<object ") == 11 and model.count("<item ") == 11
+    # palm, 2 proximal and 2 distal links, 2 + 2 mandrels, 2 constraint cam plates, the spool and
+    # the motor bracket
+    assert model.count("<object ") == 13 and model.count("<item ") == 13
     xs = [float(t.split('"')[1]) for t in model.split('<vertex x=')[1:]]
     assert 0.0 <= min(xs) and max(xs) <= BED_MM
     assert not list(tmp_path.glob(".*"))  # no temporary folders left behind
