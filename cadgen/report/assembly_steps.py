@@ -70,7 +70,11 @@ def joint_steps(design, lines: list[dict], legs: list[dict]) -> list[str]:
         (f"Slide the nut ({nut}) into its trap from the palm's side face until it stops: it is then centred on"
          f" the tensioning screw's axis. Screw the tensioning screw ({tension}) in from below through the nut"
          f" (its head ends flush in the counterbore when fully in)."),
-        f"Screw the constraint anchor screw ({anchor}) into its tapped hole from the palm's top face, a few turns.",
+        f"Screw the constraint anchor screw ({anchor}) into its tapped hole from the palm's -z face, a few turns.",
+        (f"Once each distal joint is assembled, push the constraint cam plate ({_printed(lines, 'constraint_cam_j2')})"
+         f" up along +z under the distal link, its tab under the link's foot and its cam round J2, and screw it"
+         f" to the foot with its two screws ({_line(lines, 'screw', note='cam plate')}); the J2 mandrel then comes"
+         f" out only with the distal link."),
         f"Trim the pads ({pads}) to their recesses and stick them in.",
         f"Mount the palm with the mounting screws ({mount}) from below the mounting plate.",
     ]

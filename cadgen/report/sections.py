@@ -364,9 +364,12 @@ def assembly_blocks(ctx) -> list[Block]:
              f"hook the extension spring ({ext.part_id}, free length {ext.free_length_mm:g} mm) and turn the M3 "
              f"tensioning screw until it is stretched {installed_mm:.1f} mm beyond its free length "
              f"({ext.free_length_mm + installed_mm:.1f} mm long) with the finger open."),
-            ("Passive constraint tendon: lay it over the inner side of the equal constraint mandrels, fix it at the "
-             "distal link, and, holding the distal link parallel (θ1 + θ2 = 90°), take up the slack with the "
-             "palm's adjustable anchor; it must be just taut in that pose."),
+            ("Passive constraint tendon (its own plane, below the links' -z faces): tie a stopper knot in one end, "
+             "thread the other end out through the cam plate's tie bore from its flange edge so the knot bears there, "
+             "lay it clockwise round the plate's cam (inner side of J2), along under the proximal link, round the "
+             "inner side of the J1 mandrel's bottom groove and down the palm's channel past the anchor screw; "
+             "wind it on the screw and, holding the distal link parallel (θ1 + θ2 = 90°), turn the screw until the "
+             "line is just taut in that pose."),
             ("Check: with no tendon force both fingers rest open; pulling the flexors closes them with parallel "
              "distal links; holding an object against the proximal links and pulling harder flexes the distal links."),
         ]),
