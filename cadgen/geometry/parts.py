@@ -657,8 +657,8 @@ def palm_aux_layout(design: Design, geo: Geometry) -> PalmAuxLayout:
     xb = x_leave - EXTENSOR_BEND_INSET_MM
     return PalmAuxLayout(
         x_leave=x_leave, x_bend=xb, x_drop=xb - EXTENSOR_BEND_MM,
-        # inboard of the extensor's drop by the tap bore, a wall and the extensor channel: the
-        # anchor screw runs down past the extensor's run (y = -r1) and must not cut into it
+        # inboard of the extensor's drop by a tap bore, a wall and the extensor channel (the flexor
+        # channel's inboard limit, palm_flexor_limits)
         x_anchor=xb - EXTENSOR_BEND_MM - geo.channel_r - design.fabrication.min_wall_mm - M3_TAP_MM / 2
         - ANCHOR_MARGIN_MM,
         # above the counterbored head by a wall (the head sits flush with the bottom face)
@@ -688,9 +688,10 @@ def palm_flexor_limits(design: Design, geo: Geometry) -> tuple[float, float]:
     * lowest: beyond -(L0/2 - e_palm) the palm keeps no bar in the right finger's flexor plane
       (the left finger's proximal link swings through there), so the channel and its wall must
       lie inboard of that;
-    * highest: the constraint anchor's tap bore reaches to within less than a wall (in z) of the
-      flexor plane, so the channel axis must stay the tap radius, the wall and its own radius
-      inboard of the anchor's axis; the extensor's drop, spring pocket and screw lie further out.
+    * highest: a screw's tap bore, a wall and its own radius inboard of the extensor's drop
+      (``x_anchor``: where the constraint's anchor screw stood before the constraint had its own
+      plane; kept, so the flexor exits and the search bounds did not move); the extensor's drop,
+      spring pocket and screw lie further out.
     """
     j1 = design.dimensions.palm_length_mm / 2
     pa = palm_aux_layout(design, geo)

@@ -57,13 +57,19 @@ def constraint_blocks(c: dict | None, block) -> list:
         return out
     lo, hi = c["held_sum_deg"]
     a1, a2 = c["arm_range_mm"]["J1"], c["arm_range_mm"]["J2"]
+    cams = c.get("cams", {})
+    where = (f" The parts carry the cams on the {cams['J1']['body']} at J1 and on the {cams['J2']['body']} at J2."
+             if {"J1", "J2"} <= set(cams) else "")
     out.append(block("p", f"The model's passive tendon is the limit θ1 + θ2 ≥ 90°, which a line holds only if it"
-                          f" wraps mandrels of equal radius (rc = {c['rc_mm']:g} mm) at both joints at every pose."
-                          f" Between the channel ends of the parts the line runs free past the joints' cams: its arm"
-                          f" is {a1[0]:.2f}–{a1[1]:.2f} mm at J1 and {a2[0]:.2f}–{a2[1]:.2f} mm at J2, so, cut taut"
-                          f" at the open pose, it holds θ1 + θ2 between {lo:.1f}° and {hi:.1f}° over the fingertip"
-                          f" range (worst {c['max_parallel_error_deg']:.1f}° from parallel). Where the sum is below"
-                          " 90° the distal links may hyperextend; where above, they are pulled in."))
+                          f" wraps cams of equal radius (rc = {c['rc_mm']:g} mm) at both joints at every pose.{where}"
+                          f" As routed, the line's arm is {a1[0]:.2f}–{a1[1]:.2f} mm at J1 and {a2[0]:.2f}–"
+                          f"{a2[1]:.2f} mm at J2 and it "
+                          f"{'wraps both cams on their grooves' if c['wraps_everywhere'] else 'leaves its cams'}"
+                          f" over the fingertip range, so, cut taut at the open pose, it holds θ1 + θ2 between"
+                          f" {lo:.1f}° and {hi:.1f}° (worst {c['max_parallel_error_deg']:.2f}° from parallel; the"
+                          f" gate's limit, fabrication.max_constraint_error_deg, is {c.get('limit_deg', 2.0):g}°)."
+                          " Where the sum is below 90° the distal links may hyperextend; where above, they are"
+                          " pulled in."))
     rows = [[round(p["theta1_deg"], 1), None if p["taut_theta2_deg"] is None else round(p["taut_theta2_deg"], 2),
              None if p["sum_deg"] is None else round(p["sum_deg"], 2), round(p["arm1_mm"], 3),
              round(p["arm2_mm"], 3), "yes" if p["wraps_j1"] and p["wraps_j2"] else "no"]

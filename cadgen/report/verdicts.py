@@ -215,6 +215,7 @@ def constraint_verdict(build, tol_deg: float) -> Verdict:
     if err is None:
         return Verdict(CONSTRAINT_CHECK, "fail", model, "the routed line is never taut again after the open pose")
     lo, hi = c["held_sum_deg"]
+    tol_deg = c.get("limit_deg", tol_deg)  # the gate's fabrication.max_constraint_error_deg
     a1, a2 = c["arm_range_mm"]["J1"], c["arm_range_mm"]["J2"]
     wraps = "wraps both cams everywhere" if c["wraps_everywhere"] else "leaves its cams at some poses"
     text = (f"as routed in the parts the line {wraps}: its arm is {a1[0]:.2f}–{a1[1]:.2f} mm at J1 and "
