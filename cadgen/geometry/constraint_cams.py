@@ -65,8 +65,6 @@ CAM_SEGMENTS = 192
 ANCHOR_TAP_R_MM = 1.25
 ANCHOR_MARGIN_MM = 0.3
 CHANNEL_PAST_ANCHOR_MM = 2.0
-#: Straight tie bore through the tine beyond the cam (mm), before it leaves the tine's outline.
-TIE_BORE_MM = 3.0
 
 
 @dataclass(frozen=True)
@@ -79,14 +77,14 @@ class ConstraintLayout:
     channel_r_mm: float
     slot_mm: float
     z_j1: float  # the J1 groove's plane (palm, in the J1 puck's bottom flange)
-    z_j2: float  # the J2 groove's plane (the distal link's tine)
+    z_j2: float  # the J2 groove's plane (the cam plate under the distal link)
     j1_range: tuple[float, float]  # theta1 range the fans cover (joint range + margin)
     j2_range: tuple[float, float]
     depart_rad: float  # J1: where the line leaves the palm's cam towards the anchor (palm frame)
     tie_rad: float  # J2: where the line leaves the distal cam into its tie bore (distal frame)
     anchor_s_mm: float  # the anchor screw's axis: along the run from the departure point
-    tine_z: tuple[float, float]  # the tine's bottom and top faces
-    tine_r_mm: float  # the tine's flange radius about J2: the knuckle's, so the fingers meet as before
+    tine_z: tuple[float, float]  # the J2 cam plate's bottom and top faces
+    tine_r_mm: float  # the J2 cam plate's flange radius about J2: the knuckle's, so the fingers meet as before
 
     def rim(self, angle_rad: float) -> tuple[float, float]:
         """A point of the line lying on a cam (joint frame)."""
@@ -191,7 +189,7 @@ def j1_cut(cl: ConstraintLayout) -> CrossSection:
 
 def j2_cut(cl: ConstraintLayout) -> CrossSection:
     """J2 (distal frame, J2 at the origin): the fan of the span arriving from the proximal link
-    over the J2 range, the wrapped arc down to the tie and the tie bore out past the tine."""
+    over the J2 range, the wrapped arc down to the tie and the tie bore out past the plate."""
     lo, hi = cl.j2_range
     rc, ch = cl.rc_mm, cl.channel_r_mm
     # In the distal frame the span lies along direction -theta2 through the tangent point at
@@ -254,7 +252,8 @@ class CamPlate:
     """The J2 cam plate and the distal link's foot it is screwed to (distal frame, mm)."""
 
     x_foot: float  # the foot's front face (beyond the distal bar's trim)
-    x_end: float  # the foot's and the plate's tab's far end
+    x_end: float  # the plate's tab's far end
+    tip_x: float  # centre of the fingertip's round: the foot runs out to the tip like the bar
     half_width: float  # the distal bar's half-thickness: foot and plate are as wide as the bar
     screws: tuple[tuple[float, float], ...]  # (x, y) of the two screws
     z_lap: float  # the tab's top = the foot's bottom face
@@ -263,24 +262,27 @@ class CamPlate:
 
 def cam_plate_layout(design: Design, geo, e_dist: float) -> CamPlate:
     """Where the J2 cam plate is screwed on: two M2 screws along +z through its tab into the
-    distal link's foot, a block of the distal link below its bar beyond the trim (no tendon
-    plane there, and the foot goes down past the proximal link with the distal link)."""
+    distal link's foot, the distal bar continued below its -z face beyond the trim out to the
+    fingertip (no tendon plane there; it goes down past the proximal link with the distal link;
+    and its bottom is the link's flat face on the print bed)."""
     cl = constraint_layout(design, geo)
     h2 = design.dimensions.distal_thickness_mm / 2
     xs = tuple((e_dist + dx, 0.0) for dx in PLATE_SCREW_X_MM)
     return CamPlate(x_foot=e_dist + FOOT_INSET_MM, x_end=xs[-1][0] + PLATE_END_MM, half_width=h2, screws=xs,
+                    tip_x=design.dimensions.distal_length_mm - h2,
                     z_lap=cl.tine_z[0] + PLATE_TAB_MM, face_z=-geo.lay.width_mm / 2)
 
 
 def foot(cp: CamPlate) -> Manifold:
-    """The distal link's foot (distal frame), to be added to the link; its tapped holes are cut
-    by :func:`plate_screw_holes`."""
+    """The distal link's foot (distal frame), to be added to the link: the bar's outline from the
+    foot's front face to the rounded fingertip; its tapped holes are cut by :func:`plate_screw_holes`."""
     h = cp.half_width
-    return f.prism(f.rect(cp.x_foot, cp.x_end, -h, h), cp.z_lap, cp.face_z + 0.01)
+    outline = f.rect(cp.x_foot, cp.tip_x, -h, h) + (f.circle(cp.tip_x, 0.0, h) - f.rect(cp.tip_x - h - 1.0, cp.x_foot, -h - 1.0, h + 1.0))
+    return f.prism(outline, cp.z_lap, cp.face_z + 0.01)
 
 
 def cam_plate(cl: ConstraintLayout, cp: CamPlate) -> Manifold:
-    """The J2 cam plate in the distal frame: a plate from the tine's bottom to its top face over
+    """The J2 cam plate in the distal frame: a plate from its bottom to its top face (tine_z) over
     the flange disc about J2 and the bar's outline up to the foot, a tab under the foot out to
     its end with the two screws' clearance bores, minus the J2 cut; the cam stands in it.
     Screwed on from below once the joint is assembled (the distal link goes onto the proximal
