@@ -34,12 +34,13 @@ from ..errors import StageError
 from ..kinetics.finger import pose_set
 from ..kinetics.travel import THETA1_MAX_DEG, THETA2_MAX_DEG, THETA2_MIN_DEG, open_pose
 from . import features as f
-from .assembly import bodies_with_mandrels, joint_hardware, mandrel_frames
+from .assembly import CAM_PLATE, bodies_with_mandrels, joint_hardware, mandrel_frames
 from .channels import bores
+from .constraint_cams import FOOT_GAP_MM, cam_plate_layout, constraint_layout
 from .fits import flat_radius
 from .joint import Leg, joint_layout
 from .layout import PALM_BASE_DEPTH_MM
-from .parts import (M3_HEAD_D_MM, M3_HEAD_H_MM, M3_NUT_AF_MM, M3_NUT_T_MM, M3_TAP_MM, MOUNT_HOLE_DEPTH_MM,
+from .parts import (CONSTRAINT_ANCHOR_DEPTH_MM, M3_HEAD_D_MM, M3_HEAD_H_MM, M3_NUT_AF_MM, M3_NUT_T_MM, M3_TAP_MM, MOUNT_HOLE_DEPTH_MM,
                     PAD_RECESS_MM, Hardware, _distal_flexor, _proximal_flexor, geometry, joint_legs,
                     mandrel_sweep_solid, pad_intervals, palm_aux_layout)
 from .validate import contains, ring_points
@@ -133,6 +134,8 @@ def insertions(design: Design, hw: Hardware, solids: dict[str, Manifold], vitami
         out.append(Insertion(dist_name, f"pin of the {joint} joint", "pin", (0.0, 0.0, -1.0), swept,
                              ((dist_name, solids[dist_name]), (prox_name, prox_in_dist))))
     out += _palm_insertions(design, hw, solids)
+    if CAM_PLATE in solids:
+        out.append(_cam_plate_insertion(design, hw, solids, up))
     # The printed mandrels: along +z from the outer face into their bodies' pockets.
     for name, (body, _jx) in mandrel_frames(design).items():
         if name not in solids:
@@ -175,16 +178,33 @@ def _palm_insertions(design: Design, hw: Hardware, solids: dict[str, Manifold]) 
     head = f.rod((pa.x_drop, bottom - up, z), (pa.x_drop, bottom + M3_HEAD_H_MM - e, z), M3_HEAD_D_MM / 2 - e)
     shank = f.rod((pa.x_drop, bottom - up, z), (pa.x_drop, pa.nut_y - M3_NUT_T_MM, z), 1.5 - e)
     out.append(Insertion("palm", "extensor tensioning screw", "screw", (0.0, 1.0, 0.0), head + shank, palm))
-    # Constraint anchor screw: down along -y into its tapped hole (the core must pass).
-    rc = design.mandrels.constraint_r_mm
-    top = rc + geo.boss_r
-    swept = f.rod((pa.x_anchor, top + up, z), (pa.x_anchor, -d.palm_thickness_mm / 2 + 1.0 + e, z), M3_TAP_MM / 2 - e)
-    out.append(Insertion("palm", "constraint anchor screw", "screw", (0.0, -1.0, 0.0), swept, palm))
+    # Constraint anchor screw: along +z from the palm's -z face into its tapped hole (the core must pass).
+    ax, ay = constraint_layout(design, geo).anchor_xy + np.array([d.palm_length_mm / 2, 0.0])
+    swept = f.zcyl(ax, ay, M3_TAP_MM / 2 - e, -geo.palm_half_z - up, -geo.palm_half_z + CONSTRAINT_ANCHOR_DEPTH_MM - e)
+    out.append(Insertion("palm", "constraint anchor screw", "screw", (0.0, 0.0, 1.0), swept, palm))
     xb = d.palm_length_mm / 2 + lay.knuckle_r_mm
     for x in (-(xb - 4.0), xb - 4.0):
         swept = f.rod((x, bottom - up, 0.0), (x, bottom + MOUNT_HOLE_DEPTH_MM - e, 0.0), M3_TAP_MM / 2 - e)
         out.append(Insertion("palm", f"mounting screw at x = {x:.1f} mm", "screw", (0.0, 1.0, 0.0), swept, palm))
     return out
+
+
+def _cam_plate_insertion(design: Design, hw: Hardware, solids: dict[str, Manifold], up: float) -> Insertion:
+    """The constraint's J2 cam plate along +z from below onto the distal link's foot, with the
+    proximal link beside it at the open pose (distal frame): its sweep is the shadow of each of
+    its two layers (plate, tab) from below up to where it comes to rest."""
+    geo = geometry(design, hw)
+    cl = constraint_layout(design, geo)
+    cp = cam_plate_layout(design, geo, geo.e_dist)
+    e = SWEEP_INSET_MM
+    h = cp.half_width - e
+    plate = f.circle(0.0, 0.0, cl.tine_r_mm - e) + f.rect(0.0, cp.x_foot - FOOT_GAP_MM - e, -h, h)
+    tab = f.rect(cp.x_foot - FOOT_GAP_MM - 0.5 + e, cp.x_end - e, -h, h)
+    swept = (f.prism(plate, cl.tine_z[0] - up, cl.tine_z[1] - e) + f.prism(tab, cl.tine_z[0] - up, cp.z_lap - e))
+    jx, theta = _joint_frames(design, "distal")
+    prox = solids["proximal_link"].translate((-jx, 0.0, 0.0)).rotate((0.0, 0.0, -math.degrees(theta)))
+    return Insertion("distal_link", "constraint cam plate onto the distal link's foot", "printed", (0.0, 0.0, 1.0),
+                     swept, (("distal_link", solids["distal_link"]), ("proximal_link", prox)))
 
 
 def _nut_prism(xs: float, nut_y: float, z: float, af: float, thickness: float) -> Manifold:
