@@ -26,6 +26,7 @@ from .limits import ROUND_MM, check_limits, check_link_sizes, check_routing_clea
 from .resources import resolve_template
 
 Vec2 = tuple[float, float]
+PoseList = tuple[Vec2, ...]  # (theta1, theta2) pairs, deg
 
 # --------------------------------------------------------------------------------------------
 # Field helpers: each field carries its unit, its check and a one-line doc in its metadata.
@@ -53,6 +54,13 @@ def _range_pair(lo: float, hi: float) -> Callable[[Vec2], str | None]:
         return None
 
     return check
+
+
+def _contact_poses(v: PoseList) -> str | None:
+    for t1, t2 in v:
+        if not (0.0 < t1 < 180.0 and 90.0 - t1 <= t2 <= 180.0):
+            return "each pose must be [theta1, theta2] deg with 0 < theta1 < 180 and 90 - theta1 <= theta2 <= 180"
+    return None
 
 
 def _one_of(*options: str) -> Callable[[str], str | None]:
@@ -165,6 +173,9 @@ class Behaviour:
                                doc="the finger must open fully while the tendon force is at most this")
     envelop_force_margin: float = spec(0.15, check=_between(0.0, 0.9),
                                        doc="the finger must envelop at (1 - this) x model.f_envel_n")
+    envelop_poses_deg: PoseList = spec((), check=_contact_poses,
+                                       doc="[theta1, theta2] contact poses of the object set the finger must also "
+                                           "envelop from (the dims stage writes them; [] = the model's poses only)")
 
 
 @dataclass(frozen=True)
@@ -415,7 +426,7 @@ REQUIRED_SECTIONS = ("dimensions", "routing", "springs", "mandrels")
 
 
 def _plain(v: Any) -> Any:
-    return list(v) if isinstance(v, tuple) else v
+    return [_plain(x) for x in v] if isinstance(v, tuple) else v
 
 
 # --------------------------------------------------------------------------------------------
@@ -546,6 +557,10 @@ def _coerce(value: Any, typ: Any, dotted: str, where: str) -> Any:
         if not all(math.isfinite(v) for v in value):
             raise DesignError(where, dotted, value, "must be finite numbers")
         return (float(value[0]), float(value[1]))
+    if typ in (PoseList, "PoseList"):
+        if not isinstance(value, list):
+            raise DesignError(where, dotted, value, "must be a list of pairs [[theta1, theta2], ...]")
+        return tuple(_coerce(v, Vec2, dotted, where) for v in value)
     raise TypeError(f"unsupported field type {typ!r} for {dotted}")
 
 

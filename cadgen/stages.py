@@ -23,6 +23,7 @@ from .bom.lines import bom_document
 from .bom.write import write_bom
 from .design import Design, design_from_dict, manufacturing_rounded
 from .dimensions.coverage import evaluate
+from .dimensions.envelop_poses import envelop_poses
 from .dimensions.limits import LIMIT_FIELDS, check_limits_reachable, estimated_sizes
 from .dimensions.objects import paper_object_space, parse_object
 from .dimensions.objectset import load_objects
@@ -152,11 +153,18 @@ def object_set_digest(object_set) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def _set_coverage(design: Design, object_set) -> dict:
+def _set_coverage(design: Design, object_set):
+    """The design's :class:`~cadgen.dimensions.coverage.Coverage` of the object set."""
     profiles, both, _label = object_set
     o = design.objects
-    return evaluate(design, profiles, both_approaches=both, depth=o.depth,
-                    min_band_mm=o.min_depth_band_mm).to_json()
+    return evaluate(design, profiles, both_approaches=both, depth=o.depth, min_band_mm=o.min_depth_band_mm)
+
+
+def _with_set_poses(design: Design, coverage) -> Design:
+    """The design holding the contact poses of the objects it envelops, so that the kinetic search
+    (and the snap stage's) keeps the enveloping force margin on them."""
+    behaviour = dataclasses.replace(design.behaviour, envelop_poses_deg=envelop_poses(coverage))
+    return dataclasses.replace(design, behaviour=behaviour)
 
 
 class DimensionsStage(_DesignStage):
@@ -170,7 +178,8 @@ class DimensionsStage(_DesignStage):
                                     min_band_mm=o.min_depth_band_mm, room=layout_room(start))
         check_limits_reachable(start, problem.lower)
         result = minimize(problem, method="default", max_evals=ctx.evals["dimensions"], seed=ctx.seed)
-        design = apply_dimensions(start, result.x)
+        covered = _set_coverage(apply_dimensions(start, result.x), ctx.object_set)
+        design = _with_set_poses(apply_dimensions(start, result.x), covered)
         ctx.designs["dimensions"] = design
         (ctx.out / "img").mkdir(exist_ok=True)
         house = _household()
@@ -186,8 +195,8 @@ class DimensionsStage(_DesignStage):
             objective=round(result.fun, 9), evaluations=result.nfev, method=result.method,
             coverage_start=coverage_start, coverage=coverage,
             objects={"from": label, "depth": o.depth, "min_depth_band_mm": o.min_depth_band_mm,
-                     "both_approaches": both, "start": _set_coverage(start, ctx.object_set),
-                     "result": _set_coverage(design, ctx.object_set)},
+                     "both_approaches": both, "start": _set_coverage(start, ctx.object_set).to_json(),
+                     "result": covered.to_json()},
             limits=_limits_record(design), design_toml=design.to_toml())
         return record, ["img/coverage.png", "img/coverage-start.png"]
 

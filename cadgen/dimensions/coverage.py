@@ -237,6 +237,9 @@ class ObjectResult:
     envelops_somewhere: bool = False
     depth_band_mm: tuple[float, float] | None = None
     depth_bands_mm: tuple[tuple[float, float], ...] = ()
+    #: (theta1, theta2) rad of every enveloping sample in the band: first proximal contact and
+    #: the distal contact (what the kinetic search's force margin is held at; not in the JSON).
+    band_poses_rad: tuple[tuple[float, float], ...] = ()
 
     @property
     def band_width_mm(self) -> float:
@@ -407,6 +410,7 @@ def evaluate(design: Design, profiles, *, both_approaches: bool = False,
         cases = order[starts[e]:starts[e + 1]]
         success = cases[sim.outcome[cases] == ENVELOPED]
         band = None if np.isnan(band_lo[e]) else (float(band_lo[e]), float(band_hi[e]))
+        inside = success[:0]
         if band is not None:
             inside = success[(sim.depth_mm[success] >= band[0]) & (sim.depth_mm[success] <= band[1])]
             k = inside[len(inside) // 2]  # the band's middle sample
@@ -423,7 +427,8 @@ def evaluate(design: Design, profiles, *, both_approaches: bool = False,
             prepared.profiles[i], bool(good), outcome,
             "width" if e >= n else "height", float(sim.theta1[k]), float(sim.theta2[k]),
             bool(sim.prox[k]), bool(sim.dist[k]), rng, float(m), bool(len(success)), band,
-            tuple(runs.of(int(e)))))
+            tuple(runs.of(int(e))),
+            tuple(zip(sim.theta1[inside].tolist(), sim.theta2[inside].tolist())) if good else ()))
     w = prepared.weights
     return Coverage(tuple(results), int(ok.sum()), n, float(w[ok].sum()), float(w.sum()),
                     float(w[~ok].sum()), _margin_term(w, margin), depth, float(min_band_mm))

@@ -25,6 +25,11 @@ by |tau|), positive when the condition holds, that says how far it is from faili
 * ``envelops``: with the proximal link blocked at theta1 >= 45 deg, anywhere between the parallel
   pose and the enveloping pose of that theta1, the enveloping force flexes the distal joint
   (tau2 > 0).
+* ``envelops_set`` (when the design lists contact poses of its object set,
+  ``behaviour.envelop_poses_deg``): along each object's flex path, from the parallel pose to its
+  distal contact, the enveloping force flexes the distal joint and keeps the proximal link on the
+  object (:mod:`.envelop_set`). Not one of ``CONDITIONS`` (a design without an object set has no
+  such margin); enforced with them.
 * ``no_snap`` (only enforced when ``behaviour.no_snap_through``): the force that holds a parallel
   pose, f*(theta1) with Q(f*) = 0, rises with theta1 over the whole stroke, so a force-controlled
   motor can hold any opening.
@@ -44,6 +49,7 @@ import numpy as np
 
 from ..design import Design
 from .cost import CostConfig, design_lengths
+from .envelop_set import FlexGrid, flex_grid, grid_torques, set_margin, set_onset_n
 from .torques import flexor_path, joint_torques, torques_at
 
 PATH_POSES = 61
@@ -97,17 +103,20 @@ class BehaviourMargins:
     releases_parallel: np.ndarray
     envelops: np.ndarray
     no_snap: np.ndarray
+    envelops_set: np.ndarray  # nan when the design lists no contact poses
 
     def as_dict(self, i: int = 0) -> dict[str, float]:
         return {name: float(getattr(self, name)[i]) for name in CONDITIONS}
 
 
 def behaviour_margins(params, lengths, cfg: CostConfig, open_force_n: float = 0.0,
-                      envelop_force_margin: float = 0.0, *, arm_correction=None) -> BehaviourMargins:
-    """Margins of the four conditions for N designs (see the module docstring). ``envelops`` is
-    checked at (1 - envelop_force_margin) x f_envel, so the finger envelops with that much of
-    the enveloping force to spare; ``arm_correction`` evaluates a built finger's flexor arms
-    instead of the model's."""
+                      envelop_force_margin: float = 0.0, *, arm_correction=None,
+                      set_grid: FlexGrid | None = None) -> BehaviourMargins:
+    """Margins of the conditions for N designs (see the module docstring). ``envelops`` and
+    ``envelops_set`` (on ``set_grid``, the object set's flex paths) are checked at
+    (1 - envelop_force_margin) x f_envel, so the finger envelops with that much of the enveloping
+    force to spare; ``arm_correction`` evaluates a built finger's flexor arms instead of the
+    model's."""
     bp = behaviour_poses(cfg)
     ps = cfg.poses
     th1 = np.concatenate([bp.path_theta1, bp.env_theta1, bp.blocked_theta1])
@@ -160,8 +169,15 @@ def behaviour_margins(params, lengths, cfg: CostConfig, open_force_n: float = 0.
         closes = m if closes is None else np.minimum(closes, m)
 
     # Enveloping once the proximal link is blocked.
-    e1, e2 = tq.moving((1.0 - envelop_force_margin) * cfg.f_envel)
+    f_env = (1.0 - envelop_force_margin) * cfg.f_envel
+    e1, e2 = tq.moving(f_env)
     envelops = np.min(_unit_margin(e2[:, blocked], e1[:, blocked], e2[:, blocked]), axis=1)
+    if set_grid is None:
+        envelops_set = np.full(envelops.shape, np.nan)
+    else:
+        envelops_set = set_margin(grid_torques(params, lengths, set_grid, mu=cfg.mu, entry=cfg.entry,
+                                               open_theta=(ps.open_theta1, ps.open_theta2),
+                                               arm_correction=arm_correction), set_grid, f_env)
 
     # Snap-through: slope of the holding force along the path.
     fstar = holding_force(tq, path)
@@ -170,7 +186,7 @@ def behaviour_margins(params, lengths, cfg: CostConfig, open_force_n: float = 0.
     slope = np.diff(fs, axis=1) / np.maximum(np.abs(fs[:, :-1]), 1e-9)
     # Worst relative rise per step, scaled to the whole stroke; -1 where no holding force exists.
     no_snap = np.where(finite, np.min(slope, axis=1) * (PATH_POSES - 1), -1.0)
-    return BehaviourMargins(opens, closes, releases, envelops, no_snap)
+    return BehaviourMargins(opens, closes, releases, envelops, no_snap, envelops_set)
 
 
 def holding_force(tq, sel) -> np.ndarray:
@@ -183,14 +199,22 @@ def holding_force(tq, sel) -> np.ndarray:
 
 def behaviour_violation(params, lengths, cfg: CostConfig, *, min_margin: float,
                         no_snap_through: bool, open_force_n: float = 0.0,
-                        envelop_force_margin: float = 0.0) -> np.ndarray:
-    """How far (N,) designs are from meeting every required condition with ``min_margin``."""
-    m = behaviour_margins(params, lengths, cfg, open_force_n, envelop_force_margin)
+                        envelop_force_margin: float = 0.0, set_grid: FlexGrid | None = None) -> np.ndarray:
+    """How far (N,) designs are from meeting every required condition with ``min_margin``
+    (``envelops_set`` too when ``set_grid`` holds the object set's flex paths)."""
+    m = behaviour_margins(params, lengths, cfg, open_force_n, envelop_force_margin, set_grid=set_grid)
     v = (np.maximum(min_margin - m.opens, 0.0) + np.maximum(min_margin - m.closes_parallel, 0.0)
          + np.maximum(min_margin - m.releases_parallel, 0.0) + np.maximum(min_margin - m.envelops, 0.0))
     if no_snap_through:
         v = v + np.maximum(min_margin - m.no_snap, 0.0)
+    if set_grid is not None:
+        v = v + np.maximum(min_margin - m.envelops_set, 0.0)
     return v
+
+
+def design_set_grid(design: Design) -> FlexGrid | None:
+    """The flex paths of the design's object-set contact poses (None: it lists none)."""
+    return flex_grid(design.behaviour.envelop_poses_deg)
 
 
 @dataclass(frozen=True)
@@ -203,6 +227,7 @@ class BehaviourReport:
     envelop_onset_n: float | None
     rest_pose_deg: tuple[float, float]
     snap_through: dict
+    envelops_set: dict | None = None  # the object set's flex paths (None: no contact poses)
 
     def to_json(self) -> dict:
         return {
@@ -212,6 +237,7 @@ class BehaviourReport:
             "envelop_onset_n": self.envelop_onset_n,
             "rest_pose_deg": list(self.rest_pose_deg),
             "snap_through": self.snap_through,
+            "envelops_set": self.envelops_set,
         }
 
 
@@ -220,8 +246,10 @@ def behaviour_report(design: Design, params=None) -> BehaviourReport:
     cfg = CostConfig.from_model(design.model)
     p = np.array(design.kinetic_vector() if params is None else params, dtype=float)[None, :]
     lengths = design_lengths(design)
-    margins = behaviour_margins(p, lengths, cfg, design.behaviour.open_force_n,
-                                design.behaviour.envelop_force_margin).as_dict()
+    grid = design_set_grid(design)
+    m = behaviour_margins(p, lengths, cfg, design.behaviour.open_force_n,
+                          design.behaviour.envelop_force_margin, set_grid=grid)
+    margins = m.as_dict()
     passed = {k: v > 0 for k, v in margins.items()}
 
     bp = behaviour_poses(cfg)
@@ -256,4 +284,12 @@ def behaviour_report(design: Design, params=None) -> BehaviourReport:
     a2, p2 = blocked.fric2[0], blocked.passive2[0]
     f_env = np.where(a2 > 1e-12, np.maximum(-p2, 0.0) / np.where(a2 > 1e-12, a2, 1.0), np.inf)
     envelop_onset = float(np.max(f_env)) if np.all(np.isfinite(f_env)) else None
-    return BehaviourReport(margins, passed, onset, envelop_onset, rest_pose, snap)
+    set_json = None
+    if grid is not None:
+        tq = grid_torques(p, lengths, grid, **kw)
+        set_onset = float(set_onset_n(tq, grid)[0])
+        set_json = {"margin": float(m.envelops_set[0]), "passed": bool(m.envelops_set[0] > 0),
+                    "force_n": (1.0 - design.behaviour.envelop_force_margin) * cfg.f_envel,
+                    "onset_n": set_onset if np.isfinite(set_onset) else None,
+                    "poses": grid.n_poses, "points": grid.n_points}
+    return BehaviourReport(margins, passed, onset, envelop_onset, rest_pose, snap, set_json)

@@ -173,17 +173,24 @@ def flexor_path(params, lengths, theta1, theta2, *, entry=(0.0, 1.0), open_theta
     turn1 = turn_angle(seg1.ub_x, seg1.ub_y, ux, uy)
     turn2 = turn_angle(ux, uy, seg2.ua_x, seg2.ua_y)
 
-    # Passive elements.
+    passive1, passive2, f_ext = passive_torques((k1, pre1, k2, pre2, kl, dl, r1, r2), th1, th2, open_theta)
+    return FlexorPath(
+        theta1=th1, theta2=th2, arm1=seg1.arm, arm2=seg2.arm,
+        angle1=turn0 + seg1.wrap, angle2=turn1 + turn2 + seg2.wrap,
+        passive1=passive1, passive2=passive2,
+        flexor_length=seg1.length + d12 + seg2.length, extensor_force=f_ext,
+        wrapped1=seg1.wrapped, wrapped2=seg2.wrapped)
+
+
+def passive_torques(springs, th1, th2, open_theta):
+    """(tau1, tau2, extensor force) of the joint springs and the extensor at poses th1, th2 (rad;
+    broadcasting against the spring columns ``springs`` = (k1, pre1, k2, pre2, kl, dl, r1, r2))."""
+    k1, pre1, k2, pre2, kl, dl, r1, r2 = springs
     d1 = th1 - open_theta[0]
     d2 = th2 - open_theta[1]
     stretch = dl + r1 * d1 + r2 * d2
     f_ext = kl * np.maximum(stretch, 0.0)
-    return FlexorPath(
-        theta1=th1, theta2=th2, arm1=seg1.arm, arm2=seg2.arm,
-        angle1=turn0 + seg1.wrap, angle2=turn1 + turn2 + seg2.wrap,
-        passive1=-k1 * (pre1 + d1) - f_ext * r1, passive2=-k2 * (pre2 + d2) - f_ext * r2,
-        flexor_length=seg1.length + d12 + seg2.length, extensor_force=f_ext,
-        wrapped1=seg1.wrapped, wrapped2=seg2.wrapped)
+    return -k1 * (pre1 + d1) - f_ext * r1, -k2 * (pre2 + d2) - f_ext * r2, f_ext
 
 
 def torques_at(path: FlexorPath, *, mu: float, arm_correction: ArmCorrection | None = None) -> Torques:

@@ -9,7 +9,8 @@ Feasibility rules (each returns a violation >= 0, in mm or rad, 0 when satisfied
 * no routing point inside a mandrel (with its channel): distance from each joint of its link
   >= r + channel radius;
 * the behaviour conditions of ``cadgen.kinetics.behaviour`` (opens, closes parallel, envelops,
-  and optionally no snap-through) with ``behaviour.min_margin``, when ``behaviour.require``;
+  envelops the object set's contact poses ``behaviour.envelop_poses_deg`` when it lists any, and
+  optionally no snap-through) with ``behaviour.min_margin``, when ``behaviour.require``;
 * flexor exits that can be built (:mod:`cadgen.kinetics.spans`): at every routing point the line
   turns one way by at least ``EXIT_MIN_TURN_RAD`` over the joint ranges, and the equal-ripple miss
   of an exit post of the template's bend radius stays within ``fabrication.max_arm_error_mm``
@@ -33,7 +34,8 @@ from .. import limits
 from ..design import KINETIC_PARAMS, Design
 from ..limits import MAX_PRETENSION_RAD
 from ..errors import DesignError
-from ..kinetics.behaviour import behaviour_violation
+from ..kinetics.behaviour import behaviour_violation, design_set_grid
+from ..kinetics.envelop_set import FlexGrid
 from ..kinetics.cost import CostConfig, cost, design_lengths
 from ..kinetics.spans import exit_violation, joint_samples, post_gap_violation, span_turns
 from ..kinetics.torques import routing_points
@@ -164,14 +166,18 @@ def kinetic_violation(params: np.ndarray, design: Design, cfg: CostConfig | None
     return v
 
 
-def total_violation(params: np.ndarray, design: Design, cfg: CostConfig) -> np.ndarray:
-    """Fabrication rules plus, when the template requires them, the behaviour conditions."""
+def total_violation(params: np.ndarray, design: Design, cfg: CostConfig,
+                    set_grid: FlexGrid | None = None) -> np.ndarray:
+    """Fabrication rules plus, when the template requires them, the behaviour conditions
+    (``set_grid``: the design's :func:`~cadgen.kinetics.behaviour.design_set_grid`, computed here
+    when not given)."""
     v = kinetic_violation(params, design, cfg)
     b = design.behaviour
     if b.require:
+        grid = design_set_grid(design) if set_grid is None else set_grid
         v = v + behaviour_violation(params, design_lengths(design), cfg, min_margin=b.min_margin,
                                     no_snap_through=b.no_snap_through, open_force_n=b.open_force_n,
-                                    envelop_force_margin=b.envelop_force_margin)
+                                    envelop_force_margin=b.envelop_force_margin, set_grid=grid)
     return v
 
 
@@ -195,6 +201,7 @@ def kinetic_problem(design: Design, fixed: dict[str, float] | None = None,
     upper = np.array([bounds[KINETIC_PARAMS[i]][1] for i in free])
     cfg = CostConfig.from_model(design.model)
     lengths = design_lengths(design)
+    grid = design_set_grid(design)
 
     def full(X):
         X = np.atleast_2d(X)
@@ -212,7 +219,7 @@ def kinetic_problem(design: Design, fixed: dict[str, float] | None = None,
         names=tuple(KINETIC_PARAMS[i] for i in free),
         lower=lower, upper=upper,
         objective=lambda X: objective(full(X)),
-        violation=lambda X: total_violation(full(X), design, cfg),
+        violation=lambda X: total_violation(full(X), design, cfg, grid),
         x0=x0,
     )
     return KineticSearch(design=design, problem=problem, free=free, base=base)

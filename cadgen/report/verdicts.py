@@ -3,9 +3,9 @@
 Five checks, each judged twice: by the kinetic model's behaviour margins (snap stage, the
 design with catalog springs; a margin > 0 passes) and by the quasi-static closing simulation
 (simulate stage). A check passes when both agree; a caution is a pass with something a builder
-should know (a jump onto an object). The object set's force margin is judged by the simulation
-alone (its closings on the set's objects at (1 - margin) x f_envel; the kinetic search holds the
-margin on the model's poses only). A later check, such as a dynamic (MuJoCo) simulation,
+should know (a jump onto an object). The object set's force margin is judged the same way: by
+the model's ``envelops_set`` margin on the set's contact poses and by the simulation's closings
+on the set's objects at (1 - margin) x f_envel. A later check, such as a dynamic (MuJoCo) simulation,
 appears as its own row: its stage record either has a ``verdict()`` method returning a
 :class:`Verdict`, or a ``passes`` key in its JSON.
 
@@ -192,12 +192,21 @@ def set_verdict(design: Design, b: dict, sim) -> Verdict:
     of their depth bands by the simulation with only (1 - margin) x f_envel."""
     checks = sim.set_checks
     margin, force = checks["envelop_force_margin"], checks["f_max_n"]
-    model = (f"{_margin(b, 'envelops')}: the kinetic search holds the enveloping condition at (1 − {margin:g}) × "
-             f"f_envel = {force:g} N on the model's enveloping poses, not on the set's objects")
+    es = b.get("envelops_set")
+    if es is None:
+        model = (f"{_margin(b, 'envelops')}: the design lists no contact poses of the set; the enveloping "
+                 f"condition is held at (1 − {margin:g}) × f_envel = {force:g} N on the model's poses only")
+        model_ok = True
+    else:
+        onset = "never" if es["onset_n"] is None else f"{es['onset_n']:.2f} N"
+        model = (f"margin {es['margin']:+.3f} at (1 − {margin:g}) × f_envel = {force:g} N along the distal's flex "
+                 f"to the contacts of {es['poses']} contact poses of the set ({es['points']} points); "
+                 f"the distal flexes onto every one above {onset}")
+        model_ok = es["passed"]
     if not checks["runs"]:
         return Verdict(SET_CHECK, "not run", model, "no object of the set is enveloped")
     text = "; ".join(f"{r['name']} at {r['depth_mm']:.1f} mm depth: {r['outcome']}" for r in checks["runs"])
-    return Verdict(SET_CHECK, _status(checks["all_envelop"]), model, f"at {force:g} N: {text}")
+    return Verdict(SET_CHECK, _status(model_ok and checks["all_envelop"]), model, f"at {force:g} N: {text}")
 
 
 #: The row of the built constraint tendon's coupling (build stage).
