@@ -21,7 +21,11 @@ by |tau|), positive when the condition holds, that says how far it is from faili
   the constraint: at each pose of the path, at the force at which the four-bar passes it on the
   way back (tendon paid out, friction reversed; at most the top of the closing window),
   tau2 <= 0. Reversed friction raises the tension towards the anchor, so a finger that closes
-  parallel can still flex its distal joint on the way back.
+  parallel can still flex its distal joint on the way back. There Q = 0, so tau1 = tau2 and
+  -tau2 / |tau| could only be +-1/sqrt(2): a sign with no margin, which a rounding of the design
+  flips where the passive tendon carries nearly nothing. The margin is therefore -tau2 over the
+  sizes of the two torques that meet there, |f tau_flexor| + |tau_passive| (never below |tau|,
+  the same sign): the passive tendon's share of them, continuous through zero.
 * ``envelops``: with the proximal link blocked at theta1 >= 45 deg, anywhere between the parallel
   pose and the enveloping pose of that theta1, the enveloping force flexes the distal joint
   (tau2 > 0).
@@ -156,9 +160,10 @@ def behaviour_margins(params, lengths, cfg: CostConfig, open_force_n: float = 0.
     closing = a_back > 1e-12
     f_rel = np.where(closing, -q_pass / np.where(closing, a_back, 1.0), f_top)
     f_rel = np.clip(f_rel, 0.0, f_top)
-    r1 = f_rel * back.fric1[:, path] + tq.passive1[:, path]
-    r2 = f_rel * back.fric2[:, path] + tq.passive2[:, path]
-    releases = np.min(_unit_margin(-r2, r1, r2), axis=1)
+    t1, t2 = f_rel * back.fric1[:, path], f_rel * back.fric2[:, path]
+    p1, p2 = tq.passive1[:, path], tq.passive2[:, path]
+    size = np.maximum(np.hypot(t1, t2) + np.hypot(p1, p2), 1e-12)
+    releases = np.min(-(t2 + p2) / size, axis=1)
 
     # Parallel closing over the force window.
     closes = None
