@@ -48,11 +48,10 @@ def test_grid_torques_equal_the_direct_torques():
     grid = flex_grid([CIRCLE40_POSE_DEG, (52.8, 134.5), (66.2, 140.5), (46.7, 100.0)])
     kw = dict(mu=cfg.mu, entry=cfg.entry, open_theta=(ps.open_theta1, ps.open_theta2))
     g = grid_torques(P, design_lengths(d), grid, **kw)
-    t1, t2 = np.meshgrid(grid.theta1, grid.theta2, indexing="ij")
-    direct = joint_torques(P, design_lengths(d), t1.ravel(), t2.ravel(), **kw)
+    i, j = np.nonzero(grid.inside)
+    direct = joint_torques(P, design_lengths(d), grid.theta1[i], grid.theta2[j], **kw)
     for name in ("fric1", "fric2", "passive1", "passive2"):
-        np.testing.assert_allclose(getattr(g, name).reshape(len(P), -1), getattr(direct, name),
-                                   rtol=0, atol=1e-9)
+        np.testing.assert_allclose(getattr(g, name), getattr(direct, name), rtol=0, atol=1e-9)
 
 
 def test_flex_paths_run_from_parallel_to_the_contact():

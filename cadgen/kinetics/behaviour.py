@@ -182,7 +182,7 @@ def behaviour_margins(params, lengths, cfg: CostConfig, open_force_n: float = 0.
     else:
         envelops_set = set_margin(grid_torques(params, lengths, set_grid, mu=cfg.mu, entry=cfg.entry,
                                                open_theta=(ps.open_theta1, ps.open_theta2),
-                                               arm_correction=arm_correction), set_grid, f_env)
+                                               arm_correction=arm_correction), f_env)
 
     # Snap-through: slope of the holding force along the path.
     fstar = holding_force(tq, path)
@@ -292,7 +292,7 @@ def behaviour_report(design: Design, params=None) -> BehaviourReport:
     set_json = None
     if grid is not None:
         tq = grid_torques(p, lengths, grid, **kw)
-        set_onset = float(set_onset_n(tq, grid)[0])
+        set_onset = float(set_onset_n(tq)[0])
         set_json = {"margin": float(m.envelops_set[0]), "passed": bool(m.envelops_set[0] > 0),
                     "force_n": (1.0 - design.behaviour.envelop_force_margin) * cfg.f_envel,
                     "onset_n": set_onset if np.isfinite(set_onset) else None,

@@ -33,9 +33,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .tendon import capstan
-from .torques import ArmCorrection, flexor_path, passive_torques
+from .torques import ArmCorrection, flexor_sides, passive_torques
 
-FLEX_STEP_DEG = 4.0
+FLEX_STEP_DEG = 6.0
 
 
 @dataclass(frozen=True)
@@ -73,8 +73,8 @@ def flex_grid(poses_deg, *, step_deg: float = FLEX_STEP_DEG) -> FlexGrid | None:
 
 @dataclass(frozen=True)
 class GridTorques:
-    """Torque components on a :class:`FlexGrid` for N designs, arrays (N, n1, n2), as in
-    :class:`cadgen.kinetics.torques.Torques` (moving regime)."""
+    """Torque components at the grid's points (``inside``, row-major) for N designs, arrays
+    (N, points), as in :class:`cadgen.kinetics.torques.Torques` (moving regime)."""
 
     fric1: np.ndarray
     fric2: np.ndarray
@@ -87,37 +87,34 @@ class GridTorques:
 
 def grid_torques(params, lengths, grid: FlexGrid, *, mu: float, entry, open_theta,
                  arm_correction: ArmCorrection | None = None) -> GridTorques:
-    """The closing torques (friction ``mu``) on the grid from n1 + n2 - 1 flexor poses (see the
-    module docstring)."""
+    """The closing torques (friction ``mu``) at the grid's points, from the flexor's J1 side at
+    the n1 theta1 and its J2 side at the n2 theta2 nodes (see the module docstring)."""
     P = np.atleast_2d(np.asarray(params, dtype=float))
-    n1 = grid.theta1.size
-    th1 = np.concatenate([grid.theta1, np.full(grid.theta2.size - 1, grid.theta1[0])])
-    th2 = np.concatenate([np.full(n1, grid.theta2[0]), grid.theta2[1:]])
-    path = flexor_path(P, lengths, th1, th2, entry=entry, open_theta=open_theta)
-    arm1, arm2 = path.arm1, path.arm2
+    t1, t2 = grid.theta1, grid.theta2
+    (seg1, turn0, turn1), _, _ = flexor_sides(P, lengths, t1, np.full(t1.size, t2[0]), entry=entry, j2=False)
+    _, (seg2, turn2), _ = flexor_sides(P, lengths, np.full(t2.size, t1[0]), t2, entry=entry, j1=False)
+    arm1, arm2 = seg1.arm, seg2.arm
     if arm_correction is not None:
-        arm1, arm2 = arm_correction.apply(path.theta1, path.theta2, arm1, arm2)
-    a2 = np.concatenate([path.angle2[:, :1], path.angle2[:, n1:]], axis=1)  # theta2 nodes at theta1[0]
-    angle2 = path.angle2[:, :n1, None] + (a2 - a2[:, :1])[:, None, :]
-    cut1 = capstan(path.angle1[:, :n1], mu)[:, :, None]
-    cut2 = cut1 * capstan(angle2, mu)
-    arm2_nodes = np.concatenate([arm2[:, :1], arm2[:, n1:]], axis=1)
-    springs = [P[:, i, None, None] for i in range(8, 16)]
-    passive1, passive2, _ = passive_torques(springs, grid.theta1[:, None], grid.theta2[None, :], open_theta)
-    return GridTorques(fric1=np.broadcast_to((arm1[:, :n1] * cut1[:, :, 0])[:, :, None], cut2.shape),
-                       fric2=arm2_nodes[:, None, :] * cut2, passive1=passive1, passive2=passive2)
+        # The correction tabulates J1's arm over theta1 and J2's over theta2, each alone.
+        arm1 = arm_correction.apply(t1, t1, arm1, arm1)[0]
+        arm2 = arm_correction.apply(t2, t2, arm2, arm2)[1]
+    i, j = np.nonzero(grid.inside)
+    cut1 = capstan(turn0 + seg1.wrap, mu)
+    cut2 = cut1[:, i] * capstan(turn1[:, i] + (turn2 + seg2.wrap)[:, j], mu)
+    springs = [P[:, k, None] for k in range(8, 16)]
+    passive1, passive2, _ = passive_torques(springs, t1[i], t2[j], open_theta)
+    return GridTorques(fric1=(arm1 * cut1)[:, i], fric2=arm2[:, j] * cut2, passive1=passive1, passive2=passive2)
 
 
-def set_margin(tq: GridTorques, grid: FlexGrid, force_n: float) -> np.ndarray:
+def set_margin(tq: GridTorques, force_n: float) -> np.ndarray:
     """(N,) worst min(tau1, tau2) / |tau| over the flex paths at the tendon force ``force_n``."""
     t1, t2 = tq.moving(force_n)
-    m = np.minimum(t1, t2) / np.maximum(np.hypot(t1, t2), 1e-12)
-    return np.min(np.where(grid.inside, m, np.inf), axis=(1, 2))
+    return np.min(np.minimum(t1, t2) / np.maximum(np.hypot(t1, t2), 1e-12), axis=1)
 
 
-def set_onset_n(tq: GridTorques, grid: FlexGrid) -> np.ndarray:
+def set_onset_n(tq: GridTorques) -> np.ndarray:
     """(N,) the largest tendon force at which tau2 reaches 0 on a flex path (above it the distal
     joint flexes all the way to every contact; 0 if it flexes with no force, inf if it never does)."""
     a, p = tq.fric2, tq.passive2
     f = np.where(a > 1e-12, np.maximum(-p, 0.0) / np.where(a > 1e-12, a, 1.0), np.where(p > 0, 0.0, np.inf))
-    return np.max(np.where(grid.inside, f, 0.0), axis=(1, 2))
+    return np.max(f, axis=1)

@@ -147,32 +147,11 @@ class FlexorPath:
 
 def flexor_path(params, lengths, theta1, theta2, *, entry=(0.0, 1.0), open_theta=(0.0, 0.0)) -> FlexorPath:
     """The friction-independent part of :func:`joint_torques` for N designs at P poses."""
-    (t0x, t0y, t1x, t1y, t2x, t2y, t3x, t3y,
-     k1, pre1, k2, pre2, kl, dl, r1, r2) = _columns(params)
-    n = t0x.shape[0]
-    L0, L1, L2 = _lengths(lengths, n)
-    th1 = np.asarray(theta1, dtype=float)
-    th2 = np.asarray(theta2, dtype=float)
-    if th1.ndim == 1:
-        th1, th2 = th1[None, :], th2[None, :]
-
-    j1x, j2x, j2y, (p0x, p0y), (p1x, p1y), (p2x, p2y), (p3x, p3y) = _routing_world(
-        t0x, t0y, t1x, t1y, t2x, t2y, t3x, t3y, L0, L1, L2, th1, th2)
-
-    seg1 = string_past_disc(p0x, p0y, p1x, p1y, j1x, 0.0, r1)
-    seg2 = string_past_disc(p2x, p2y, p3x, p3y, j2x, j2y, r2)
-    dx, dy = p2x - p1x, p2y - p1y
-    d12 = np.hypot(dx, dy)
-    d12_safe = np.where(d12 > 0, d12, 1.0)
-    ux, uy = dx / d12_safe, dy / d12_safe
-
-    ex, ey = entry
-    norm = np.hypot(ex, ey)
-    ex, ey = ex / norm, ey / norm
-    turn0 = turn_angle(ex, ey, seg1.ua_x, seg1.ua_y)
-    turn1 = turn_angle(seg1.ub_x, seg1.ub_y, ux, uy)
-    turn2 = turn_angle(ux, uy, seg2.ua_x, seg2.ua_y)
-
+    th1, th2 = _poses(theta1, theta2)
+    j1, j2, d12 = flexor_sides(params, lengths, th1, th2, entry=entry)
+    seg1, turn0, turn1 = j1
+    seg2, turn2 = j2
+    k1, pre1, k2, pre2, kl, dl, r1, r2 = _columns(params)[8:]
     passive1, passive2, f_ext = passive_torques((k1, pre1, k2, pre2, kl, dl, r1, r2), th1, th2, open_theta)
     return FlexorPath(
         theta1=th1, theta2=th2, arm1=seg1.arm, arm2=seg2.arm,
@@ -180,6 +159,42 @@ def flexor_path(params, lengths, theta1, theta2, *, entry=(0.0, 1.0), open_theta
         passive1=passive1, passive2=passive2,
         flexor_length=seg1.length + d12 + seg2.length, extensor_force=f_ext,
         wrapped1=seg1.wrapped, wrapped2=seg2.wrapped)
+
+
+def _poses(theta1, theta2):
+    th1 = np.asarray(theta1, dtype=float)
+    th2 = np.asarray(theta2, dtype=float)
+    if th1.ndim == 1:
+        th1, th2 = th1[None, :], th2[None, :]
+    return th1, th2
+
+
+def flexor_sides(params, lengths, theta1, theta2, *, entry=(0.0, 1.0), j1: bool = True, j2: bool = True):
+    """The flexor's geometry on either side of the t1-t2 span, for N designs at P poses:
+    ``(j1, j2, d12)`` with j1 = (segment past mandrel 1, entry turn at t0, turn at t1) and
+    j2 = (segment past mandrel 2, turn at t2), None for a side not asked for, and d12 the t1-t2
+    span. t1 and t2 both sit on the proximal link, so the J1 side depends on theta1 only and the
+    J2 side on theta2 only (:mod:`cadgen.kinetics.envelop_set` computes them apart)."""
+    (t0x, t0y, t1x, t1y, t2x, t2y, t3x, t3y, *_springs, r1, r2) = _columns(params)
+    L0, L1, L2 = _lengths(lengths, t0x.shape[0])
+    th1, th2 = _poses(theta1, theta2)
+    j1x, j2x, j2y, (p0x, p0y), (p1x, p1y), (p2x, p2y), (p3x, p3y) = _routing_world(
+        t0x, t0y, t1x, t1y, t2x, t2y, t3x, t3y, L0, L1, L2, th1, th2)
+    dx, dy = p2x - p1x, p2y - p1y
+    d12 = np.hypot(dx, dy)
+    d12_safe = np.where(d12 > 0, d12, 1.0)
+    ux, uy = dx / d12_safe, dy / d12_safe
+    side1 = side2 = None
+    if j1:
+        seg1 = string_past_disc(p0x, p0y, p1x, p1y, j1x, 0.0, r1)
+        ex, ey = entry
+        norm = np.hypot(ex, ey)
+        ex, ey = ex / norm, ey / norm
+        side1 = (seg1, turn_angle(ex, ey, seg1.ua_x, seg1.ua_y), turn_angle(seg1.ub_x, seg1.ub_y, ux, uy))
+    if j2:
+        seg2 = string_past_disc(p2x, p2y, p3x, p3y, j2x, j2y, r2)
+        side2 = (seg2, turn_angle(ux, uy, seg2.ua_x, seg2.ua_y))
+    return side1, side2, d12
 
 
 def passive_torques(springs, th1, th2, open_theta):
