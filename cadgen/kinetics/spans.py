@@ -34,13 +34,19 @@ def span_turns(params, lengths, theta1, theta2, *, entry) -> dict[str, tuple[np.
     """(lowest, highest) turn (rad) from each routing point's channel direction to its free span's
     direction over the samples ``theta1`` (for t0, t1) and ``theta2`` (for t2, t3); arrays (N,).
     ``params``: (N, 16) kinetic rows, ``lengths``: (3,) or (N, 3)."""
-    return {name: lo_hi for name, (lo_hi, _g, _p) in _spans(params, lengths, theta1, theta2, entry=entry).items()}
+    return turns_of(free_spans(params, lengths, theta1, theta2, entry=entry))
 
 
-def _spans(params, lengths, theta1, theta2, *, entry):
+def turns_of(spans: dict) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """:func:`span_turns` from spans already computed by :func:`free_spans`."""
+    return {name: lo_hi for name, (lo_hi, _g, _p) in spans.items()}
+
+
+def free_spans(params, lengths, theta1, theta2, *, entry):
     """Per routing point: ((lowest, highest) turn (N,), channel direction g (N, 1), the point
     (x, y) (N, 1) each in its part's frame with the joint at the origin: t0 palm and t1 proximal
-    link about J1, t2 proximal link and t3 distal link about J2)."""
+    link about J1, t2 proximal link and t3 distal link about J2). Computed once, it serves both
+    :func:`span_turns` (:func:`turns_of`) and :func:`post_gap_violation` (``spans=``)."""
     P = np.atleast_2d(np.asarray(params, dtype=float))
     L = np.asarray(lengths, dtype=float)
     L = np.broadcast_to(L, (len(P), 3)) if L.ndim == 1 else L
@@ -74,14 +80,16 @@ def _spans(params, lengths, theta1, theta2, *, entry):
 
 
 def post_gap_violation(params, lengths, theta1, theta2, *, entry, radius_mm: float, tendon_d_mm: float,
-                       clearance_mm: float) -> np.ndarray:
+                       clearance_mm: float, spans: dict | None = None) -> np.ndarray:
     """(N,) mm by which the exit posts of one free span (t0 on the palm and t1 on the proximal
     link over ``theta1``; t2 on the proximal link and t3 on the distal link over ``theta2``) come
     closer than their solids' radii plus ``clearance_mm``: both lie in the flexor plane on
     neighbouring bodies. The posts stand where the printed parts first put them, on the side the
     line turns, 2R / (1 + cos(range / 2)) from the point towards the middle of the turn (the
-    equal-ripple place of :func:`cadgen.geometry.exits`)."""
-    spans = _spans(params, lengths, theta1, theta2, entry=entry)
+    equal-ripple place of :func:`cadgen.geometry.exits`). ``spans``: :func:`free_spans` of the
+    same arguments, when the caller has it already."""
+    if spans is None:
+        spans = free_spans(params, lengths, theta1, theta2, entry=entry)
     centres = {}
     for name, ((lo, hi), g, (px, py)) in spans.items():
         side = np.where(lo + hi >= 0.0, 1.0, -1.0)[:, None]

@@ -74,20 +74,32 @@ def string_past_disc(ax, ay, bx, by, ox, oy, r) -> StringSegment:
 
     # Tangent - arc - tangent. Travel is clockwise about O, so the tangent direction at the
     # rim point of polar angle phi is (sin phi, -cos phi).
-    phi_a = alpha_a - beta_a
-    phi_b = alpha_b + beta_b
     t_len = np.sqrt(d_a * d_a - r * r) + np.sqrt(d_b * d_b - r * r) + r * np.maximum(wrap, 0.0)
-
     return StringSegment(
         length=np.where(wrapped, t_len, s_len),
         arm=np.where(wrapped, r, arm_straight),
         wrap=np.where(wrapped, wrap, 0.0),
         wrapped=wrapped,
-        ua_x=np.where(wrapped, np.sin(phi_a), ux),
-        ua_y=np.where(wrapped, -np.cos(phi_a), uy),
-        ub_x=np.where(wrapped, np.sin(phi_b), ux),
-        ub_y=np.where(wrapped, -np.cos(phi_b), uy),
+        **_directions(wrapped, alpha_a - beta_a, alpha_b + beta_b, ux, uy),
     )
+
+
+def _directions(wrapped, phi_a, phi_b, ux, uy) -> dict[str, np.ndarray]:
+    """The travel directions leaving A and arriving at B: (sin phi, -cos phi) where the string
+    wraps, the straight direction (ux, uy) elsewhere. The same values as np.where over sin and
+    cos of every element, but the sines and cosines (float64 sin and cos are the string's
+    slowest operations, evaluated element by element) only where the string wraps."""
+    shape = wrapped.shape
+    out = {}
+    for end, phi in (("a", phi_a), ("b", phi_b)):
+        x = np.array(np.broadcast_to(ux, shape))
+        y = np.array(np.broadcast_to(uy, shape))
+        if wrapped.any():
+            np.sin(phi, out=x, where=wrapped)
+            np.cos(phi, out=y, where=wrapped)
+            np.negative(y, out=y, where=wrapped)
+        out[f"u{end}_x"], out[f"u{end}_y"] = x, y
+    return out
 
 
 def _sweep(diff):

@@ -35,7 +35,7 @@ from ..limits import MAX_PRETENSION_RAD
 from ..errors import DesignError
 from ..kinetics.behaviour import behaviour_violation
 from ..kinetics.cost import CostConfig, cost, design_lengths
-from ..kinetics.spans import exit_violation, joint_samples, post_gap_violation, span_turns
+from ..kinetics.spans import exit_violation, free_spans, joint_samples, post_gap_violation, turns_of
 from ..kinetics.torques import routing_points
 from .engine import Problem
 
@@ -148,12 +148,13 @@ def kinetic_violation(params: np.ndarray, design: Design, cfg: CostConfig | None
     # Flexor exits that can carry the free spans (see cadgen.kinetics.spans).
     fab = design.fabrication
     th1, th2 = joint_samples(design.model, step_rad=EXIT_SAMPLE_STEP_RAD, margin_rad=EXIT_SAMPLE_MARGIN_RAD)
-    turns = span_turns(P, lengths, th1, th2, entry=design.model.flexor_entry)
-    v += exit_violation(turns, radius_mm=fab.min_bend_radius_mm + fab.tendon_diameter_mm / 2,
+    spans = free_spans(P, lengths, th1, th2, entry=design.model.flexor_entry)  # once for both rules
+    v += exit_violation(turns_of(spans), radius_mm=fab.min_bend_radius_mm + fab.tendon_diameter_mm / 2,
                         max_miss_mm=fab.max_arm_error_mm, min_turn_rad=EXIT_MIN_TURN_RAD)
     v += post_gap_violation(P, lengths, th1, th2, entry=design.model.flexor_entry,
                             radius_mm=fab.min_bend_radius_mm + fab.tendon_diameter_mm / 2,
-                            tendon_d_mm=fab.tendon_diameter_mm, clearance_mm=fab.running_clearance_mm)
+                            tendon_d_mm=fab.tendon_diameter_mm, clearance_mm=fab.running_clearance_mm,
+                            spans=spans)
     for k, joints in ((0, ((j1x, 0.0, r1),)),
                       (1, ((j1x, 0.0, r1), (j2x, j2y, r2))),
                       (2, ((j1x, 0.0, r1), (j2x, j2y, r2))),
