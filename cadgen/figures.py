@@ -22,6 +22,15 @@ def pyplot():
     return plt
 
 
+def preload() -> None:
+    """Import matplotlib (Agg) and its 3D toolkit now. A process that forks workers which draw
+    (the pipeline) calls this first: each forked worker then inherits the imported modules,
+    shared with this process, instead of importing them again (some 0.4 s of CPU and 15 MB of
+    memory per worker)."""
+    pyplot()
+    import mpl_toolkits.mplot3d.art3d  # noqa: F401  (the renders' 3D collections)
+
+
 def save_png(fig, path: str | Path, *, dpi: float | None = None) -> Path:
     """Write ``fig`` to ``path`` as PNG atomically (at ``dpi``, else the figure's), then close it."""
     plt = pyplot()

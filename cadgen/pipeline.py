@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
-from . import atomic, outdir, stages
+from . import atomic, figures, outdir, stages
 from .catalog.prices import PriceList, load_prices
 from .design import Design, load_design
 from .dimensions.objectset import design_object_set
@@ -211,6 +211,7 @@ def run_pipeline(template: str | Path, out_dir: str | Path, *, budget_s: float =
         log(f"[{i}/{len(STAGES)}] {stage:<10} {how}  {timing}")
 
     try:
+        figures.preload()  # before the first worker is forked: the drawing workers inherit it
         code = ctx.code_sha256 = source_hash()
         # Each key chains the previous stage's key, so any upstream change invalidates downstream.
         upstream = _key("template", design.to_toml(), stages.object_set_digest(object_set))
