@@ -82,6 +82,9 @@ def _assembly_shot(design: Design, xml: Path, out: Path, name: str, obj: str | N
     span = L.palm_length_mm + 2 * (L.proximal_length_mm + L.distal_length_mm)
     model = load_model(xml, obj, design)
     _colour(model)
+    # The offscreen buffer of the picture's own size: gripper.xml asks for a larger one (for
+    # users' renders), which costs this renderer some 65 MB more and draws the same pixels.
+    model.vis.global_.offwidth, model.vis.global_.offheight = WIDTH_PX, HEIGHT_PX
     data = mujoco.MjData(model)
     _pose(model, data, theta)
     palm = data.body("palm")
