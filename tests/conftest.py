@@ -13,6 +13,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 from cadgen.pipeline import run_pipeline  # noqa: E402  (after MUJOCO_GL)
 
+from .test_golden import BUDGET_S as GOLDEN_BUDGET_S, SEED as GOLDEN_SEED, run_golden  # noqa: E402
+
 ROOT = Path(__file__).resolve().parents[1]
 TEMPLATES = ROOT / "templates"
 
@@ -35,3 +37,15 @@ def first_run(tmp_path_factory):
     logs: list[str] = []
     records = run_pipeline(DEFAULT, out, budget_s=BUDGET_S, seed=3, log=logs.append)
     return out, records, logs
+
+
+@pytest.fixture(scope="session")
+def golden_out(tmp_path_factory):
+    """The golden command (tests/test_golden.py: the CLI in a fresh process, first_run's budget
+    and seed) run once, on one worker: its output folder. The golden test hashes it; the pipeline
+    tests compare it with first_run (every core) file by file, so the outputs are checked not to
+    depend on the number of workers either. Treat it as read-only."""
+    assert (float(GOLDEN_BUDGET_S), int(GOLDEN_SEED)) == (BUDGET_S, 3)
+    out = tmp_path_factory.mktemp("golden") / "gripper"
+    run_golden(out, workers=1)
+    return out

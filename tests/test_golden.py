@@ -1,7 +1,9 @@
 """Golden outputs: the pipeline on a small fixed budget hashes exactly as recorded.
 
-The command ``cadgen gripper templates/default.toml --budget-s 2 --seed 0`` is run in a fresh
-process and the SHA-256 of every STL, the 3MF plate, the three BOM files and design.toml are
+The command ``cadgen gripper templates/default.toml --budget-s 2 --seed 3`` is run in a fresh
+process (once per test session: ``golden_out`` in conftest.py; it is also the pipeline tests'
+same-seed repeat of their in-process run, ``first_run``, which has the same budget and seed) and
+the SHA-256 of every STL, the 3MF plate, the three BOM files and design.toml are
 compared with ``tests/data/golden.json``. A refactor that must not change any result keeps this
 test passing unchanged; a change that is meant to alter the outputs regenerates the file and
 says so in its commit:
@@ -16,17 +18,23 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 GOLDEN = ROOT / "tests" / "data" / "golden.json"
 TEMPLATE = "templates/default.toml"
 BUDGET_S = "2"
-SEED = "0"
+SEED = "3"
 HASHED = ("plate.3mf", "bom.csv", "bom.json", "bom.md", "design.toml")
+
+#: The session's golden run is shared with the pipeline tests (one pytest-xdist worker).
+pytestmark = pytest.mark.xdist_group("first_run")
 
 
 def golden_files(out: Path) -> dict[str, str]:
@@ -36,11 +44,15 @@ def golden_files(out: Path) -> dict[str, str]:
     return {str(p.relative_to(out)): hashlib.sha256(p.read_bytes()).hexdigest() for p in paths}
 
 
-def run_golden(out: Path) -> dict[str, str]:
-    """Run the pipeline command into ``out`` and hash its outputs."""
-    cmd = [sys.executable, "-m", "cadgen", "gripper", TEMPLATE, "--out", str(out),
+def run_golden(out: Path, workers: int | None = None) -> dict[str, str]:
+    """Run the pipeline command into ``out`` (on ``workers`` processes: CADGEN_WORKERS, default
+    as the environment says) and hash its outputs. The template is named by its absolute path, as
+    the in-process pipeline tests name it, so that their design.json files agree (it records the
+    template's path)."""
+    cmd = [sys.executable, "-m", "cadgen", "gripper", str(ROOT / TEMPLATE), "--out", str(out),
            "--budget-s", BUDGET_S, "--seed", SEED]
-    subprocess.run(cmd, cwd=ROOT, check=True, capture_output=True, text=True)
+    env = None if workers is None else {**os.environ, "CADGEN_WORKERS": str(workers)}
+    subprocess.run(cmd, cwd=ROOT, check=True, capture_output=True, text=True, env=env)
     return golden_files(out)
 
 
@@ -49,10 +61,10 @@ def golden_record(hashes: dict[str, str]) -> dict:
             "sha256": hashes}
 
 
-def test_outputs_hash_as_recorded(tmp_path):
+def test_outputs_hash_as_recorded(golden_out):
     expected = json.loads(GOLDEN.read_text())
     assert expected["command"] == golden_record({})["command"]
-    hashes = run_golden(tmp_path / "gripper")
+    hashes = golden_files(golden_out)
     assert set(hashes) == set(expected["sha256"]), "the set of output files changed"
     changed = sorted(name for name, h in hashes.items() if expected["sha256"][name] != h)
     assert not changed, f"outputs differ from tests/data/golden.json: {changed}"

@@ -79,11 +79,11 @@ def test_a_second_run_reuses_every_stage(first_run, tmp_path):
     assert changed in ([], ["design.json"])  # only the timings may differ
 
 
-def test_same_seed_gives_identical_files(first_run, tmp_path):
+def test_same_seed_gives_identical_files(first_run, golden_out):
+    # The same template, budget and seed once more: the command line in a fresh process, on one
+    # worker (first_run uses every core).
     out, _records, _logs = first_run
-    again = tmp_path / "again"
-    run_pipeline(DEFAULT, again, budget_s=BUDGET_S, seed=3, log=lambda _m: None)
-    a, b = _files(out), _files(again)
+    a, b = _files(out), _files(golden_out)
     assert a.keys() == b.keys()
     differing = [k for k in a if a[k] != b[k] and not k.startswith("cache/")]
     assert differing in ([], ["design.json"])
