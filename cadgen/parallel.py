@@ -8,8 +8,8 @@ Two tools:
   (:func:`chunk_bounds`), never on the number of workers, and with one worker the same chunks
   are evaluated one after the other, so a search gives byte-identical results on any number of
   workers.
-* :func:`map_ordered` runs independent jobs (e.g. simulations) in forked workers and returns
-  their results in job order (:func:`run_jobs` for argument-less jobs).
+* :func:`map_ordered` runs independent jobs (e.g. simulations) on this process and forked
+  helpers and returns their results in job order (:func:`run_jobs` for argument-less jobs).
 * :class:`Background` runs jobs in one forked process while this process does other work.
 
 Workers are forked, so they inherit the functions (closures included) instead of receiving
@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 import multiprocessing as mp
 import os
+import queue
 import resource
 import signal
 import time
@@ -116,17 +117,75 @@ class RowPool:
 
 
 def map_ordered(fn: Callable, jobs: Sequence, workers: int | None = None) -> list:
-    """[fn(job) for job in jobs], the jobs spread over forked workers; results in job order."""
+    """[fn(job) for job in jobs], the jobs spread over ``workers`` processes; results in job order.
+
+    This process is one of them: it forks ``workers - 1`` helpers, each helper takes one of the
+    first jobs (so those, the slowest when the caller sorts them, start at once, and a job this
+    process must not run itself, such as an OpenGL render, goes first), then every process takes
+    the next job not yet taken until none is left. One process fewer than a pool with the caller
+    waiting: less memory, and no core idle while the caller waits. The results do not depend on
+    who ran which job. A job's error is raised here (the first by job order among those that
+    failed in the helpers), after the helpers are stopped."""
     workers = default_workers() if workers is None else max(int(workers), 1)
     if workers <= 1 or mp.current_process().daemon or len(jobs) <= 1:
         return [fn(job) for job in jobs]
-    _FORKED.append(fn)
-    index = len(_FORKED) - 1
+    jobs = list(jobs)
+    ctx = mp.get_context("fork")
+    helpers_n = min(workers, len(jobs)) - 1
+    taken = ctx.Value("l", helpers_n)  # the next job not yet taken; helper h starts with job h
+    done = ctx.Queue()  # a helper's put does not wait for this process to read
+    helpers = [ctx.Process(target=_helper_main, args=(fn, jobs, h, taken, done), daemon=True)
+               for h in range(helpers_n)]
+    results: dict[int, tuple[bool, object]] = {}
     try:
-        with mp.get_context("fork").Pool(min(workers, len(jobs)), initializer=_worker_init) as pool:
-            return pool.map(_call_forked, [(index, job) for job in jobs], chunksize=1)
+        for helper in helpers:
+            helper.start()
+        while (i := _take(taken)) < len(jobs):
+            results[i] = (True, fn(jobs[i]))
+        while len(results) < len(jobs):
+            try:
+                i, ok, out = done.get(timeout=1.0)
+            except queue.Empty:
+                if not any(h.is_alive() for h in helpers) and done.empty():
+                    codes = [h.exitcode for h in helpers]
+                    raise RuntimeError(f"a worker ended without its results (exit codes {codes})") from None
+                continue
+            results[i] = (ok, out)
     finally:
-        _FORKED[index] = None
+        for helper in helpers:
+            if helper.is_alive():
+                helper.terminate()
+            helper.join()
+    for i in range(len(jobs)):
+        ok, out = results[i]
+        if not ok:
+            raise out
+    return [results[i][1] for i in range(len(jobs))]
+
+
+def _take(taken) -> int:
+    """The next job's index, taken atomically (shared by this process and its helpers)."""
+    with taken.get_lock():
+        i = taken.value
+        taken.value = i + 1
+    return i
+
+
+def _helper_main(fn: Callable, jobs: list, first: int, taken, done) -> None:
+    """A map_ordered helper: job ``first``, then the next job not yet taken, until none is left;
+    sends (index, True, result) or (index, False, error) for each."""
+    _worker_init()
+    i = first
+    while i < len(jobs):
+        try:
+            message = (i, True, fn(jobs[i]))
+        except Exception as exc:  # handed to the parent, which raises it
+            message = (i, False, exc)
+        try:
+            done.put(message)
+        except Exception as exc:  # an unpicklable result or error: say what it was
+            done.put((i, False, RuntimeError(f"job {i}'s result could not be sent: {exc!r}")))
+        i = _take(taken)
 
 
 def run_jobs(jobs: Sequence[Callable], workers: int | None = None) -> list:

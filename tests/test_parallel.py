@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+import time
+
 import numpy as np
 import pytest
 
@@ -78,7 +81,16 @@ def test_a_users_error_in_a_worker_arrives_whole():
         raise StageError("build", "palm: wall thinner than 1.2 mm")
 
     with pytest.raises(StageError, match=r"^\[build\] palm: wall thinner than 1.2 mm$"):
-        run_jobs([lambda: 1, fail], workers=2)
+        run_jobs([fail, lambda: 1], workers=2)  # the first job goes to a helper process
+
+
+def test_the_first_jobs_go_to_helpers_and_this_process_takes_the_rest():
+    """map_ordered forks workers - 1 helpers: the first job runs in one (a job this process must
+    not run, an OpenGL render, is put first), this process takes jobs too; order is kept."""
+    here = os.getpid()
+    pids = run_jobs([os.getpid] + [lambda: (time.sleep(0.05), os.getpid())[1]] * 5, workers=2)
+    assert pids[0] != here and here in pids[1:]
+    assert map_ordered(lambda k: k * k, list(range(9)), workers=3) == [k * k for k in range(9)]
 
 
 def test_verify_runs_are_identical_on_one_and_two_workers():
