@@ -5,7 +5,8 @@ processes; a background stage's own worker CPU), then one JSON line with ``wall_
 ``S_final`` (S after snapping), ``coverage`` (paper object space and household set), ``stages``
 and the peak memory (``peak_rss_mb``: the largest resident set of this process and of any one
 worker; ``peak_pss_total_mb``: the largest sum over this process and all its workers at one
-moment, shared pages counted once, sampled every 0.1 s).
+moment, shared pages counted once, sampled every 0.1 s; ``pss_at_peak_mb``: this process's and
+the largest worker's share of that sum at that moment).
 
 The machine may be shared, so the run also times a fixed CPU reference in the same run, before
 and after the pipeline: ``reference_s``, one fixed single-threaded workload (sorting,
@@ -90,19 +91,22 @@ def _tree(pid: int) -> list[int]:
 
 def _sample_pss(root: int, stop, conn) -> None:
     """Sum the proportional set size (PSS: shared pages split between their users) of ``root``
-    and its descendants every 0.1 s until ``stop`` is set; send the peak (MB). Linux only."""
-    me, peak = os.getpid(), 0.0
+    and its descendants every 0.1 s until ``stop`` is set; send the peak sum (MB) and, at that
+    instant, the PSS of ``root`` and of its largest descendant. Linux only."""
+    me, peak = os.getpid(), (0.0, 0.0, 0.0)
     while not stop.is_set():
-        total = 0.0
+        sizes = {}
         for pid in _tree(root):
             if pid == me:
                 continue
             try:
                 with open(f"/proc/{pid}/smaps_rollup") as f:
-                    total += sum(int(line.split()[1]) for line in f if line.startswith("Pss:")) / 1024
+                    sizes[pid] = sum(int(line.split()[1]) for line in f if line.startswith("Pss:")) / 1024
             except OSError:
                 pass
-        peak = max(peak, total)
+        total = sum(sizes.values())
+        if total > peak[0]:
+            peak = (total, sizes.get(root, 0.0), max([v for p, v in sizes.items() if p != root], default=0.0))
         stop.wait(0.1)
     conn.send(peak)
 
@@ -154,7 +158,8 @@ def main() -> None:
     finally:
         shutil.rmtree(work, ignore_errors=True)
     stop.set()
-    peak_pss = recv.recv() or None  # 0: no /proc to read
+    peak_pss, pss_main, pss_worker = recv.recv()
+    peak_pss = peak_pss or None  # 0: no /proc to read
     sampler.join()
     ref_after = reference_s()
     cov = doc["dimensions"]["coverage"]
@@ -172,6 +177,8 @@ def main() -> None:
         "wall_over_reference": round(wall / ref, 2), "cpu_over_reference": round(cpu / ref, 2),
         "peak_rss_mb": {"main": round(kib[0] / 1024, 1), "largest_worker": round(kib[1] / 1024, 1)},
         "peak_pss_total_mb": None if peak_pss is None else round(peak_pss, 1),
+        "pss_at_peak_mb": None if peak_pss is None else {"main": round(pss_main, 1),
+                                                         "largest_worker": round(pss_worker, 1)},
         "S_final": doc["snap"]["cost_after"]["S"], "S_kinetics": doc["kinetics"]["cost"]["S"],
         "coverage": {"paper": [cov["paper"]["enveloped"], cov["paper"]["total"]],
                      "household": [cov["household"]["enveloped"], cov["household"]["total"]]},
@@ -180,7 +187,7 @@ def main() -> None:
     print(f"total      {wall:7.2f} s wall  {cpu:7.2f} s CPU; reference {ref:.3f} s (idle {REFERENCE_IDLE_S} s: "
           f"slowdown x{slowdown:.2f}, load-normalised wall {result['wall_s_load_normalised']:.1f} s); "
           f"load {load_before[0]:.1f} -> {load_during[0]:.1f}; peak RSS {result['peak_rss_mb']} MB, "
-          f"all processes together (PSS) {result['peak_pss_total_mb']} MB; "
+          f"all processes together (PSS) {result['peak_pss_total_mb']} MB {result['pss_at_peak_mb']}; "
           f"S {result['S_final']:.4g}; coverage {result['coverage']}")
     print(json.dumps(result))
 
