@@ -190,7 +190,8 @@ def test_search_bounds_carry_the_mandrel_limits():
 def test_constraint_cams_measured_on_the_written_meshes(built):
     # The constraint's J1 cam (the J1 puck's bottom flange, palm-fixed) and J2 cam (the cam plate
     # screwed to the distal link) at their planes: the cam's edge is rc - d/2 (the line's centre
-    # runs at rc), the flanges beside the groove stand out to the knuckle's radius.
+    # runs at rc), the flange below the groove stands out to the knuckle's radius at least (past the
+    # line's outer edge rc + d/2; the J1 key and the plate's strip reach farther).
     design, asm, out, summary = built
     geo = geometry(design, asm.hardware)
     cl = constraint_layout(design, geo)
@@ -201,7 +202,7 @@ def test_constraint_cams_measured_on_the_written_meshes(built):
         radii = _radii_at(mesh, z)
         assert abs(radii.min() + half_d - rc) <= 0.01, (part, radii.min() + half_d)
         flange = _radii_at(mesh, z - cl.slot_mm / 2 - 0.3)  # below the groove: the full flange
-        assert flange.max() == pytest.approx(geo.lay.knuckle_r_mm, abs=0.01), part
+        assert flange.max() >= geo.lay.knuckle_r_mm - 0.01 > rc + half_d, part
     # As built, the line wraps both cams at every pose of the fingertip range: the held sum is
     # 90 deg and both arms are rc, on the palm at J1 and on the distal link at J2.
     c = summary["constraint"]
