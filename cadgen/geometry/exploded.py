@@ -18,7 +18,9 @@ from .parts import geometry, joint_legs
 from .render import COLOURS, METAL, draw
 
 #: Lift along z between the parts of a joint in the pictures (mm): spring, distal body, bearing, pin.
-LIFT_MM = {"spring": 12.0, "distal": 28.0, "bearing": 46.0, "pin": 70.0, "mandrel": -18.0}
+LIFT_MM = {"spring": 12.0, "distal": 28.0, "bearing": 46.0, "pin": 70.0, "mandrel": -18.0, "cam_plate": -34.0}
+#: The constraint tendon's J2 cam plate (distal frame), screwed on from below after the link.
+CAM_PLATE = "constraint_cam_j2"
 SPRING_RGB = (0.75, 0.2, 0.2)
 #: Half-size of the box a joint picture crops the two bodies to (mm).
 CROP_MM = 13.0
@@ -72,6 +74,9 @@ def _joint_items(design: Design, assembly: Assembly, joint: str, crop: bool):
          f"4 {ids['pin']} through bearing and spring into the blind hole"),
         *([(parts[mandrel].translate((0.0, 0.0, LIFT_MM["mandrel"])), COLOURS[mandrel],
             f"5 {mandrel} up into the pocket from the outer face, key in its slot")] if mandrel in parts else []),
+        *([(_at(parts[CAM_PLATE], 0.0, 0.0, theta, LIFT_MM["cam_plate"]), COLOURS[CAM_PLATE],
+            f"6 {CAM_PLATE} up onto the distal link's foot, two screws")]
+          if joint == "distal" and CAM_PLATE in parts else []),
     ]
 
 
@@ -121,6 +126,9 @@ def render_exploded_finger(design: Design, assembly: Assembly, path: Path) -> No
                           f"{joint} mandrel"))
     items.append((parts["proximal_link"].translate((j1, 0.0, step)), COLOURS["proximal_link"], "proximal_link"))
     items.append((parts["distal_link"].translate((j1 + L1, 0.0, 2 * step)), COLOURS["distal_link"], "distal_link"))
+    if CAM_PLATE in parts:
+        items.append((parts[CAM_PLATE].translate((j1 + L1, 0.0, step + LIFT_MM["cam_plate"])), COLOURS[CAM_PLATE],
+                      "constraint cam plate"))
     notes = []
     for solid, _rgb, label in items:
         box = solid.bounding_box()

@@ -12,7 +12,7 @@ from .. import figures
 #: Colours (RGB 0..1) by part kind; hardware is grey metal.
 COLOURS = {"palm": (0.35, 0.55, 0.85), "proximal_link": (0.95, 0.6, 0.25), "distal_link": (0.45, 0.75, 0.4),
            "mandrel_j1": (0.85, 0.8, 0.3), "mandrel_j2": (0.85, 0.8, 0.3),
-           "motor_bracket": (0.55, 0.45, 0.75), "spool": (0.9, 0.8, 0.3), "actuator": (0.2, 0.2, 0.22)}
+           "constraint_cam_j2": (0.3, 0.65, 0.6), "motor_bracket": (0.55, 0.45, 0.75), "spool": (0.9, 0.8, 0.3), "actuator": (0.2, 0.2, 0.22)}
 METAL = (0.6, 0.6, 0.62)
 #: Direction towards the light in view coordinates (right, up, towards the viewer) and the
 #: ambient share of the shading.
