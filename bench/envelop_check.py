@@ -13,7 +13,10 @@ open pose (0.25 deg, then 0.005 deg inside the first bracket) until the proximal
 the distal bar (upright, parallel closing) touches or the fingers reach x = 0; then the distal
 link steps from upright until it touches or its tip reaches x = 0. Enveloping: proximal first,
 at theta1 >= 45 deg, distal contact before the tip reaches x = 0, theta1 + theta2 >= 110 deg,
-and the object clear of the open fingers.
+and the object clear of the open fingers. Both contacts must be reached within the joints'
+stops (the physical finger's, cadgen/kinetics/travel.py, which the simulator uses): the parallel
+closing (theta2 = 90 deg - theta1) ends at the proximal stop or the distal joint's straight
+stop, and the distal link flexes at most to theta2 = THETA2_MAX_DEG.
 
 For each object called enveloped, the reported band [lo, hi] must be >= MIN_BAND_MM wide and
 every depth lo, lo + 2, ..., hi (and hi itself) must envelop here. Last line: one JSON object.
@@ -34,6 +37,7 @@ from scipy.spatial import ConvexHull
 from cadgen.design import load_design
 from cadgen.dimensions.coverage import evaluate
 from cadgen.dimensions.objectset import design_object_set
+from cadgen.kinetics.travel import THETA1_MAX_DEG, THETA2_MAX_DEG, THETA2_MIN_DEG
 
 MIN_BAND_MM = 10.0
 EDGE_STEP_MM = 0.2
@@ -113,11 +117,13 @@ def envelops(dims, theta_open: float, pts: np.ndarray, depth_mm: float) -> tuple
     if prox(theta_open)[0] <= 0 or dist(theta_open)[0] <= 0:
         return False, "overlaps the open finger"
     reach = max(w1, w2) / 2
+    # Parallel closing ends where a joint stops it: theta1 at its stop or theta2 straight.
+    t_end = min(math.radians(THETA1_MAX_DEG), math.pi / 2 - math.radians(THETA2_MIN_DEG))
     t_meet = _first(lambda t: a + L1 * np.cos(t) - reach <= 0, theta_open, math.pi)
-    t_prox = _first(lambda t: prox(t) <= 0, theta_open, t_meet)
+    t_prox = _first(lambda t: prox(t) <= 0, theta_open, min(t_meet, t_end))
     t_dist = _first(lambda t: dist(t) <= 0, theta_open, t_prox)
     if not (t_prox <= t_dist and t_prox < t_meet) or prox(t_prox)[0] > 0:
-        return False, "no proximal contact first"
+        return False, "no proximal contact first within the joint stops"
     if t_prox < math.radians(45.0):
         return False, f"theta1 {math.degrees(t_prox):.2f} < 45"
     jx, jy = a + L1 * math.cos(t_prox), L1 * math.sin(t_prox)
@@ -127,11 +133,13 @@ def envelops(dims, theta_open: float, pts: np.ndarray, depth_mm: float) -> tuple
         tx, ty = jx + L2 * np.cos(phi), jy + L2 * np.sin(phi)
         return tx, _gaps(obj, np.full_like(phi, jx), np.full_like(phi, jy), tx, ty, w2 / 2)
 
-    fold = t_prox + math.pi
-    p_tip = _first(lambda p: distal(p)[0] - w2 / 2 <= 0, math.pi / 2, fold)
+    stop = t_prox + math.radians(THETA2_MAX_DEG)  # phi at the distal joint's stop
+    p_tip = _first(lambda p: distal(p)[0] - w2 / 2 <= 0, math.pi / 2, stop)
+    tip_first = distal(p_tip)[0][0] - w2 / 2 <= 0
     p_dist = _first(lambda p: distal(p)[1] <= 0, math.pi / 2, p_tip)
-    if not p_dist < min(p_tip, fold) or distal(p_dist)[1][0] > 0:
-        return False, "no distal contact before the tip reaches the middle"
+    if distal(p_dist)[1][0] > 0 or (tip_first and not p_dist < p_tip):
+        return False, (f"no distal contact before the tip reaches the middle or theta2 reaches "
+                       f"{THETA2_MAX_DEG:g} deg")
     if p_dist < math.radians(110.0):
         return False, f"theta1 + theta2 {math.degrees(p_dist):.2f} < 110"
     return True, "enveloped"

@@ -18,6 +18,14 @@ parallel until the first contact. A proximal contact stops the proximal joint; t
 then flexes until the distal link touches. The fingers collide when any link reaches the
 symmetry plane x = 0. Success: proximal and distal contact, theta1 >= 45 deg,
 theta1 + theta2 >= 110 deg, no collision first.
+
+Every contact must be reached within the joints' range, the stops the simulator and the build
+gate use (:mod:`cadgen.kinetics.travel`): parallel closing keeps theta2 = 90 deg - theta1, so it
+ends at theta1 = min(THETA1_MAX_DEG, 90 deg - THETA2_MIN_DEG) (the distal joint straight, 90 deg
+by default), and the distal joint flexes at most to theta2 = THETA2_MAX_DEG (120 deg). A
+proximal contact beyond the first or a distal contact beyond the second is not reached: the
+finger stops (or, past the straight stop, closes straight, which this model does not follow and
+counts as no proximal contact in the parallel closing).
 """
 
 from __future__ import annotations
@@ -27,9 +35,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..kinetics.travel import THETA1_MAX_DEG, THETA2_MAX_DEG, THETA2_MIN_DEG
+
 TWO_PI = 2.0 * np.pi
 MIN_THETA1_RAD = np.radians(45.0)
 MIN_CLOSURE_RAD = np.radians(110.0)
+#: Last proximal angle of the parallel closing (rad): the proximal stop or the distal joint
+#: reaching its straight stop (theta2 = 90 deg - theta1), whichever comes first.
+PARALLEL_END_RAD = min(math.radians(THETA1_MAX_DEG), math.pi / 2 - math.radians(THETA2_MIN_DEG))
+#: The distal joint's upper stop (rad): the distal link flexes no further.
+THETA2_MAX_RAD = math.radians(THETA2_MAX_DEG)
 
 ENVELOPED, TOO_LARGE, TOO_SMALL, FINGERTIP, COLLIDE, NO_DISTAL, LOW_THETA1, LOW_CLOSURE = range(8)
 OUTCOMES = (
@@ -38,7 +53,7 @@ OUTCOMES = (
     "too small",
     "fingertip grasp",
     "fingertips collide",
-    "no distal contact",
+    "no distal contact within its stop",
     "theta1 < 45 deg",
     "theta1 + theta2 < 110 deg",
 )
@@ -303,13 +318,15 @@ class Closing:
 class _Events:
     """The closing sequence's events per case (rotations in rad, arrays (K, D)) and its
     conditions in the order the sequence meets them (each >= 0 when met): fits, the phase 1
-    event comes after the proximal contact, the phase 2 event after the distal contact,
-    theta1 >= 45 deg, theta1 + theta2 >= 110 deg."""
+    event (the fingers meet, the distal touches, the parallel closing's joint stop) comes after
+    the proximal contact, the phase 2 event (the tip reaches x = 0, the distal stop) after the
+    distal contact, theta1 >= 45 deg, theta1 + theta2 >= 110 deg."""
 
     overlap: np.ndarray
     s_prox: np.ndarray
     s_dist: np.ndarray
     s_meet: float
+    s_end: float
     s_stop: np.ndarray
     theta1: np.ndarray
     s_dd: np.ndarray
@@ -336,27 +353,31 @@ def _events(dims, theta_open: float, poly: Polys, swept: Polys, center_y, overla
     s_dist = point_arc_entry(j1x, j1y, L1, t_open, s2, cy)
     cos_meet = (max(r1, r2) - L0 / 2) / L1
     s_meet = (math.acos(cos_meet) if cos_meet >= -1 else math.pi) - theta_open
+    # The parallel closing's joint stop (a contact exactly at the stop is reached).
+    s_end = PARALLEL_END_RAD - theta_open
+    s_phase1 = min(s_meet, s_end)
 
     # Phase 2, from the proximal contact (computed for every case so that the score is
     # continuous in depth): the distal link (absolute angle phi) rotates about the distal joint
-    # from phi = 90 deg until it touches, its tip reaches x = 0, or it folds (theta2 = pi).
-    s_stop = np.minimum(np.minimum(s_prox, s_meet), s_dist)
-    theta1 = theta_open + np.where(np.isfinite(s_prox), np.minimum(s_prox, s_meet), s_stop)
+    # from phi = 90 deg until it touches, its tip reaches x = 0, or the distal joint reaches its
+    # stop (theta2 = THETA2_MAX_RAD, phi = theta1 + THETA2_MAX_RAD).
+    s_stop = np.minimum(np.minimum(s_prox, s_phase1), s_dist)
+    theta1 = theta_open + np.where(np.isfinite(s_prox), np.minimum(s_prox, s_phase1), s_stop)
     j2x, j2y = j1x + L1 * np.cos(theta1), L1 * np.sin(theta1)
     s_dd = segment_touch(j2x, j2y, L2, np.pi / 2, p2, cy)
     cos_tip = (r2 - j2x) / L2
     s_cc = np.where(cos_tip >= -1, np.arccos(np.clip(cos_tip, -1, 1)) - np.pi / 2, np.inf)
-    s_fold = theta1 + np.pi / 2
+    s_fold = theta1 + (THETA2_MAX_RAD - np.pi / 2)
     phi = np.pi / 2 + np.minimum(np.minimum(s_dd, s_cc), s_fold)
     conditions = (
         np.where(overlap > 0, -overlap / 20.0, 1.0),
-        np.minimum(s_meet, s_dist) - s_prox,
+        np.minimum(s_phase1, s_dist) - s_prox,
         np.minimum(s_cc, s_fold) - s_dd,
         theta1 - MIN_THETA1_RAD,
         phi - MIN_CLOSURE_RAD,
     )
-    return _Events(overlap, s_prox, s_dist, s_meet, s_stop, theta1, s_dd, s_cc, s_fold, phi,
-                   conditions)
+    return _Events(overlap, s_prox, s_dist, s_meet, s_end, s_stop, theta1, s_dd, s_cc, s_fold,
+                   phi, conditions)
 
 
 def _score(conditions, shape):
@@ -379,13 +400,14 @@ def close(dims, theta_open: float, poly: Polys, swept: Polys, center_y, overlap=
     e = _events(dims, theta_open, poly, swept, center_y, overlap)
     shape = np.shape(center_y)
     # The reason reported when a condition fails (the first event of a phase names it).
-    codes = (TOO_LARGE, np.where(e.s_dist < e.s_meet, FINGERTIP, TOO_SMALL),
+    codes = (TOO_LARGE, np.where(e.s_dist < min(e.s_meet, e.s_end), FINGERTIP, TOO_SMALL),
              np.where(e.s_cc < e.s_fold, COLLIDE, NO_DISTAL), LOW_THETA1, LOW_CLOSURE)
     outcome = np.full(shape, ENVELOPED)
     with np.errstate(invalid="ignore"):
         for code, value in reversed(tuple(zip(codes, e.conditions))):
             outcome = np.where(value < 0, code, outcome)
-    prox = (e.overlap <= 0) & (e.s_prox < e.s_meet) & (e.s_prox <= e.s_dist)
+    prox = ((e.overlap <= 0) & (e.s_prox < e.s_meet) & (e.s_prox <= e.s_end)
+            & (e.s_prox <= e.s_dist))
     touched = prox & (e.s_dd <= e.s_cc) & (e.s_dd <= e.s_fold)
     theta1 = np.where(prox, e.theta1, theta_open + e.s_stop)
     phi = np.where(prox, e.phi, np.pi / 2)
