@@ -98,14 +98,29 @@ def test_too_wide_object_does_not_fit():
     assert cov.objects[0].outcome == "too large to fit" and not cov.objects[0].enveloped
 
 
-def test_small_circle_fingertips_collide():
+def test_small_circle_is_too_small_within_the_joint_stops():
+    # The pen would first touch the proximal link at theta1 = 97.5 deg with the distal link
+    # still upright, theta2 = -1.6 deg: past the distal joint's straight stop. The parallel
+    # closing ends at theta1 = 90 deg (theta2 = 0) without a proximal contact.
     design = load_design(TABLE_I)
     o = evaluate(design, [Profile("pen", "circle", 10.0, 10.0)]).objects[0]
-    assert o.outcome == OUTCOMES[COLLIDE] and o.proximal_contact and not o.distal_contact
+    assert o.outcome == "too small" and not o.proximal_contact and not o.enveloped
+    assert math.degrees(o.theta1_rad) == pytest.approx(90.0, abs=1e-9)
+    assert math.degrees(o.theta2_rad) == pytest.approx(0.0, abs=1e-9)
+
+
+def test_small_circle_fingertips_collide():
+    # A 40 mm circle pressed against Table I's palm (centre 4.5 + 20 mm up): the proximal link
+    # touches at 72.7 deg, then the distal tip reaches the symmetry plane before the circle.
+    design = load_design(TABLE_I)
+    res = _close_one(design, Profile("c", "circle", 40.0, 40.0), 24.5)
+    assert OUTCOMES[int(res.outcome[0, 0])] == OUTCOMES[COLLIDE]
+    assert res.proximal_contact[0, 0] and not res.distal_contact[0, 0]
     # At the end the distal tip has reached the symmetry plane: tip x = w2 / 2.
     d = design.dimensions
-    j2x = d.palm_length_mm / 2 + d.proximal_length_mm * math.cos(o.theta1_rad)
-    tip_x = j2x + d.distal_length_mm * math.cos(o.theta1_rad + o.theta2_rad)
+    t1, t2 = res.theta1[0, 0], res.theta2[0, 0]
+    j2x = d.palm_length_mm / 2 + d.proximal_length_mm * math.cos(t1)
+    tip_x = j2x + d.distal_length_mm * math.cos(t1 + t2)
     assert tip_x == pytest.approx(d.distal_thickness_mm / 2, abs=1e-9)
 
 
