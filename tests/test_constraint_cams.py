@@ -37,7 +37,7 @@ def test_a_cam_plate_without_its_groove_is_named(velo):
     design, geo, solids, meshes = velo
     cl = constraint_layout(design, geo)
     s = cl.slot_mm / 2
-    filler = f.zcyl(0.0, 0.0, cl.tine_r_mm - 0.05, cl.z_j2 - s - 0.05, cl.z_j2 + s + 0.05)
+    filler = f.zcyl(0.0, 0.0, cl.plate_r_mm - 0.05, cl.z_j2 - s - 0.05, cl.z_j2 + s + 0.05)
     meshes = dict(meshes, constraint_cam_j2=check_solid("constraint_cam_j2", solids["constraint_cam_j2"] + filler))
     with pytest.raises(StageError) as exc:
         check_constraint_line(design, geo, meshes)

@@ -154,7 +154,7 @@ def tendon_paths(design: Design, hw: Hardware, extensor_spring, motor_lead_mm: f
     constraint: the palm's run from the anchor screw's axis to the J1 cam, its wrap there, the
     free span along the proximal link, its wrap on the distal link's cam (each as the routed
     line runs at the open pose, :mod:`cadgen.geometry.constraint_path`) and the tie bore through
-    the tine (:mod:`cadgen.geometry.constraint_cams`).
+    the cam plate (:mod:`cadgen.geometry.constraint_cams`).
     """
     d, m = design.dimensions, design.mandrels
     geo = geometry(design, hw)
@@ -181,7 +181,7 @@ def tendon_paths(design: Design, hw: Hardware, extensor_spring, motor_lead_mm: f
                 + palm_run + in_pocket)
     ends = constraint_channel_ends(design, geo)
     cl = constraint_layout(design, geo)
-    tie_bore = math.sqrt(max(cl.tine_r_mm ** 2 - rc ** 2, 0.0))
+    tie_bore = math.sqrt(max(cl.plate_r_mm ** 2 - rc ** 2, 0.0))
     constraint = (cl.anchor_s_mm + span(ends["palm"], ends["proximal_j1"], th1, rc)[0]
                   + (ends["proximal_j2"][0] + L1 - ends["proximal_j1"][0])
                   + span(ends["proximal_j2"], ends["distal"], th2, rc)[0] + tie_bore)

@@ -198,9 +198,9 @@ def _cam_plate_insertion(design: Design, hw: Hardware, solids: dict[str, Manifol
     cp = cam_plate_layout(design, geo, geo.e_dist)
     e = SWEEP_INSET_MM
     h = cp.half_width - e
-    plate = f.circle(0.0, 0.0, cl.tine_r_mm - e) + f.rect(0.0, cp.x_foot - FOOT_GAP_MM - e, -h, h)
+    plate = f.circle(0.0, 0.0, cl.plate_r_mm - e) + f.rect(0.0, cp.x_foot - FOOT_GAP_MM - e, -h, h)
     tab = f.rect(cp.x_foot - FOOT_GAP_MM - 0.5 + e, cp.x_end - e, -h, h)
-    swept = (f.prism(plate, cl.tine_z[0] - up, cl.tine_z[1] - e) + f.prism(tab, cl.tine_z[0] - up, cp.z_lap - e))
+    swept = (f.prism(plate, cl.plate_z[0] - up, cl.plate_z[1] - e) + f.prism(tab, cl.plate_z[0] - up, cp.z_lap - e))
     jx, theta = _joint_frames(design, "distal")
     prox = solids["proximal_link"].translate((-jx, 0.0, 0.0)).rotate((0.0, 0.0, -math.degrees(theta)))
     return Insertion("distal_link", "constraint cam plate onto the distal link's foot", "printed", (0.0, 0.0, 1.0),

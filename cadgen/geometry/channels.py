@@ -119,7 +119,7 @@ def bores(design: Design, hw: Hardware) -> list[Bore]:
 
     # Distal link: the extensor's tie-off bore up to its knot seat (the flare beyond q1, flat in
     # the aux plane, opens to the side by design: the knot sits in it); the constraint's tie bore
-    # through the tine, from the cam's cut to where it leaves the tine (the knot sits there).
+    # through the cam plate, from the cam's cut to where it leaves the plate (the knot sits there).
     for name, (q0, q1) in zip(("extensor",), distal_ties(design, geo)):
         out.append(_bore("distal_link", f"{name} tie-off bore", _segment(q0, q1, ch, 0.3, 0.0)))
     cl = constraint_layout(design, geo)
@@ -184,7 +184,7 @@ def bores(design: Design, hw: Hardware) -> list[Bore]:
 def _constraint_bores(cl, geo: Geometry, j1: float, wall_mm: float) -> list[Bore]:
     """The constraint tendon's bores (:mod:`cadgen.geometry.constraint_cams`): the palm's run from
     the J1 puck's pocket to its anchor screw and the screw's tapped hole across it; the distal
-    link's tie bore through the tine, from the cam's cut out to the tine's edge."""
+    link's tie bore through the cam plate, from the cam's cut out to the plate's edge."""
     ch, s = cl.channel_r_mm, cl.slot_mm / 2
     zp = geo.palm_half_z
     start = np.array(cl.rim(cl.depart_rad))
@@ -211,10 +211,10 @@ def _constraint_bores(cl, geo: Geometry, j1: float, wall_mm: float) -> list[Bore
                  openings=(in_run,))]
     tie0 = np.array([*cl.rim(cl.tie_rad), cl.z_j2])
     v = np.array([*cl.tie_dir, 0.0])
-    # Walled as far as a full wall stays inside the tine's flange disc (the bore leaves tangent to
+    # Walled as far as a full wall stays inside the cam plate's flange disc (the bore leaves tangent to
     # the cam, at distance sqrt(rc^2 + t^2) from J2); beyond, it opens at the flange's edge, where
     # the knot bears.
-    reach = cl.tine_r_mm - ch - wall_mm - 0.05
+    reach = cl.plate_r_mm - ch - wall_mm - 0.05
     length = max(math.sqrt(max(reach ** 2 - cl.rc_mm ** 2, 0.0)), 1.0)
     arc = _zcyl_opening(0.0, 0.0, cl.rc_mm + ch + 0.05, cl.z_j2 - s - 0.02, cl.z_j2 + s + 0.02)
     out.append(_bore("constraint_cam_j2", "constraint tie bore through the cam plate",

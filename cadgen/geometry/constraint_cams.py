@@ -83,8 +83,8 @@ class ConstraintLayout:
     depart_rad: float  # J1: where the line leaves the palm's cam towards the anchor (palm frame)
     tie_rad: float  # J2: where the line leaves the distal cam into its tie bore (distal frame)
     anchor_s_mm: float  # the anchor screw's axis: along the run from the departure point
-    tine_z: tuple[float, float]  # the J2 cam plate's bottom and top faces
-    tine_r_mm: float  # the J2 cam plate's flange radius about J2: the knuckle's, so the fingers meet as before
+    plate_z: tuple[float, float]  # the J2 cam plate's bottom and top faces
+    plate_r_mm: float  # the J2 cam plate's flange radius about J2: the knuckle's, so the fingers meet as before
 
     def rim(self, angle_rad: float) -> tuple[float, float]:
         """A point of the line lying on a cam (joint frame)."""
@@ -139,8 +139,8 @@ def constraint_layout(design: Design, geo) -> ConstraintLayout:
     return ConstraintLayout(
         rc_mm=rc, half_d_mm=half_d, channel_r_mm=geo.channel_r, slot_mm=lay.slot_mm, z_j1=z_j1, z_j2=z_j2,
         j1_range=(a1 - m, b1 + m), j2_range=(a2 - m, b2 + m), depart_rad=depart, tie_rad=tie,
-        anchor_s_mm=anchor_s, tine_z=(z_j2 - s - wall, -lay.width_mm / 2 - gap),
-        tine_r_mm=lay.knuckle_r_mm)
+        anchor_s_mm=anchor_s, plate_z=(z_j2 - s - wall, -lay.width_mm / 2 - gap),
+        plate_r_mm=lay.knuckle_r_mm)
 
 
 # --------------------------------------------------------------------------------------------
@@ -270,7 +270,7 @@ def cam_plate_layout(design: Design, geo, e_dist: float) -> CamPlate:
     xs = tuple((e_dist + dx, 0.0) for dx in PLATE_SCREW_X_MM)
     return CamPlate(x_foot=e_dist + FOOT_INSET_MM, x_end=xs[-1][0] + PLATE_END_MM, half_width=h2, screws=xs,
                     tip_x=design.dimensions.distal_length_mm - h2,
-                    z_lap=cl.tine_z[0] + PLATE_TAB_MM, face_z=-geo.lay.width_mm / 2)
+                    z_lap=cl.plate_z[0] + PLATE_TAB_MM, face_z=-geo.lay.width_mm / 2)
 
 
 def foot(cp: CamPlate) -> Manifold:
@@ -282,14 +282,14 @@ def foot(cp: CamPlate) -> Manifold:
 
 
 def cam_plate(cl: ConstraintLayout, cp: CamPlate) -> Manifold:
-    """The J2 cam plate in the distal frame: a plate from its bottom to its top face (tine_z) over
+    """The J2 cam plate in the distal frame: a plate from its bottom to its top face (plate_z) over
     the flange disc about J2 and the bar's outline up to the foot, a tab under the foot out to
     its end with the two screws' clearance bores, minus the J2 cut; the cam stands in it.
     Screwed on from below once the joint is assembled (the distal link goes onto the proximal
     one along -z, and the plate lies beyond it: one piece, it could not be assembled)."""
-    z0, z1 = cl.tine_z
+    z0, z1 = cl.plate_z
     h = cp.half_width
-    outline = f.circle(0.0, 0.0, cl.tine_r_mm) + f.rect(0.0, cp.x_foot - FOOT_GAP_MM, -h, h)
+    outline = f.circle(0.0, 0.0, cl.plate_r_mm) + f.rect(0.0, cp.x_foot - FOOT_GAP_MM, -h, h)
     body = f.prism(outline, z0, z1) + f.prism(f.rect(cp.x_foot - FOOT_GAP_MM - 0.5, cp.x_end, -h, h), z0, cp.z_lap)
     holes = [f.zcyl(x, y, PLATE_CLEAR_R_MM, z0 - 0.1, cp.z_lap + 0.1) for x, y in cp.screws]
     groove = _layer(cl, j2_cut(cl) - cam(cl), cl.z_j2)

@@ -99,7 +99,7 @@ def check_constraint_line(design: Design, geo, meshes: dict[str, trimesh.Trimesh
     d = design.dimensions
     j1_x, L1 = d.palm_length_mm / 2, d.proximal_length_mm
     r = design.fabrication.tendon_diameter_mm / 2 - RING_INSET_MM
-    tie_length = math.sqrt(max(cl.tine_r_mm ** 2 - cl.rc_mm ** 2, 0.0)) - r
+    tie_length = math.sqrt(max(cl.plate_r_mm ** 2 - cl.rc_mm ** 2, 0.0)) - r
     a, b = design.model.fingertip_theta1_deg
     n = max(2, int(round((b - a) * SAMPLES_PER_DEG)) + 1)
     checked = 0

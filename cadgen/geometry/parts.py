@@ -677,7 +677,7 @@ def constraint_channel_ends(design: Design, geo: Geometry) -> dict[str, tuple[fl
 
 def constraint_grooves(design: Design, geo: Geometry) -> dict[str, Groove]:
     """Where each joint's constraint cam has its groove (:class:`constraint_path.Groove`): on the
-    palm (the J1 puck) at J1 and on the distal link (its tine) at J2."""
+    palm (the J1 puck) at J1 and on the distal link (its cam plate) at J2."""
     return constraint_layout(design, geo).grooves()
 
 
