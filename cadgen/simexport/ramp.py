@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from ..kinetics.torques import joint_torques
+from .capstan import CapstanScalar
 
 #: Tendon force step between levels (N); the "largest jump in theta1 per 0.1 N" is read from it.
 LEVEL_N = 0.1
@@ -96,18 +96,21 @@ def _contacts(ix: _Model, data: mujoco.MjData) -> tuple[bool, bool, bool]:
 
 class Capstan:
     """Applied joint forces that turn the frictionless MJCF flexors into the kinetic model's
-    capstan flexors (see the module docstring)."""
+    capstan flexors (see the module docstring); the kinetic model's torques are evaluated by
+    :class:`cadgen.simexport.capstan.CapstanScalar` (the same values, cheaply)."""
 
     def __init__(self, params, lengths, mu, entry, open_theta):
-        self.args = (np.asarray(params, float), np.asarray(lengths, float))
+        self.scalar = CapstanScalar(params, lengths, entry)
         self.mu, self.entry, self.open_theta = mu, entry, open_theta
 
+    def forces_nm(self, theta1, theta2, force_n, closing: bool) -> tuple[list, list]:
+        """([J1 force per finger], [J2 force per finger]) in N·m."""
+        d1, d2 = self.scalar.extra_per_n(theta1, theta2, self.mu if closing else -self.mu)
+        return [force_n * v * 1e-3 for v in d1], [force_n * v * 1e-3 for v in d2]  # N·mm -> N·m
+
     def torques_nm(self, theta1, theta2, force_n, closing: bool) -> np.ndarray:
-        mu = self.mu if closing else -self.mu
-        tq = joint_torques(*self.args, np.asarray(theta1, float), np.asarray(theta2, float), mu=mu,
-                           entry=self.entry, open_theta=self.open_theta)
-        extra = force_n * np.array([tq.fric1[0] - tq.free1[0], tq.fric2[0] - tq.free2[0]])
-        return extra * 1e-3  # N·mm -> N·m, shape (2, n_fingers)
+        """:meth:`forces_nm` as an array of shape (2, n_fingers)."""
+        return np.array(self.forces_nm(theta1, theta2, force_n, closing))
 
 
 def rest_under_gravity(model: mujoco.MjModel, *, seconds: float = 1.0) -> tuple[float, float]:
@@ -131,6 +134,8 @@ def run_ramp(model: mujoco.MjModel, *, f_max_n: float, capstan: Capstan | None =
     up = np.linspace(0.0, n_up * LEVEL_N, n_up + 1)
     levels = np.concatenate([up, up[-2::-1]])
     q = ix.qpos
+    qr1, ql1, qr2, ql2 = q["right_j1"], q["left_j1"], q["right_j2"], q["left_j2"]
+    dr1, dl1, dr2, dl2 = (ix.dof[n] for n in ("right_j1", "left_j1", "right_j2", "left_j2"))
     rec = {k: [] for k in ("t1", "t2", "l1", "l2", "prox", "dist", "meet", "settled")}
     steps = 0
     for i, f in enumerate(levels):
@@ -139,12 +144,10 @@ def run_ramp(model: mujoco.MjModel, *, f_max_n: float, capstan: Capstan | None =
         settled = False
         for _ in range(MAX_LEVEL_STEPS // CHUNK_STEPS):
             if capstan is not None:
-                th1 = np.array([data.qpos[q["right_j1"]], data.qpos[q["left_j1"]]])
-                th2 = np.array([data.qpos[q["right_j2"]], data.qpos[q["left_j2"]]])
-                extra = capstan.torques_nm(th1, th2, f, closing)
-                for j, side in enumerate(SIDES):
-                    data.qfrc_applied[ix.dof[f"{side}_j1"]] = extra[0, j]
-                    data.qfrc_applied[ix.dof[f"{side}_j2"]] = extra[1, j]
+                qpos = data.qpos
+                f1, f2 = capstan.forces_nm((qpos[qr1], qpos[ql1]), (qpos[qr2], qpos[ql2]), f, closing)
+                applied = data.qfrc_applied
+                applied[dr1], applied[dl1], applied[dr2], applied[dl2] = f1[0], f1[1], f2[0], f2[1]
             mujoco.mj_step(model, data, nstep=CHUNK_STEPS)
             steps += CHUNK_STEPS
             if np.max(np.abs(data.qvel[ix.finger_dofs])) < REST_RAD_PER_S:
