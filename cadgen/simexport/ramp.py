@@ -84,8 +84,9 @@ def _has_geom(model, name: str) -> bool:
 
 def _contacts(ix: _Model, data: mujoco.MjData) -> tuple[bool, bool, bool]:
     prox = dist = meet = False
-    for c in data.contact[: data.ncon]:
-        pair = {int(c.geom1), int(c.geom2)}
+    n = data.ncon
+    for g1, g2 in zip(data.contact.geom1[:n].tolist(), data.contact.geom2[:n].tolist()):
+        pair = {g1, g2}
         if ix.object in pair:
             prox |= ix.geom["right"]["proximal"] in pair
             dist |= ix.geom["right"]["distal"] in pair
@@ -136,6 +137,7 @@ def run_ramp(model: mujoco.MjModel, *, f_max_n: float, capstan: Capstan | None =
     q = ix.qpos
     qr1, ql1, qr2, ql2 = q["right_j1"], q["left_j1"], q["right_j2"], q["left_j2"]
     dr1, dl1, dr2, dl2 = (ix.dof[n] for n in ("right_j1", "left_j1", "right_j2", "left_j2"))
+    finger_dofs = ix.finger_dofs.tolist()
     rec = {k: [] for k in ("t1", "t2", "l1", "l2", "prox", "dist", "meet", "settled")}
     steps = 0
     for i, f in enumerate(levels):
@@ -150,7 +152,8 @@ def run_ramp(model: mujoco.MjModel, *, f_max_n: float, capstan: Capstan | None =
                 applied[dr1], applied[dl1], applied[dr2], applied[dl2] = f1[0], f1[1], f2[0], f2[1]
             mujoco.mj_step(model, data, nstep=CHUNK_STEPS)
             steps += CHUNK_STEPS
-            if np.max(np.abs(data.qvel[ix.finger_dofs])) < REST_RAD_PER_S:
+            qvel = data.qvel.tolist()
+            if all(abs(qvel[k]) < REST_RAD_PER_S for k in finger_dofs):
                 settled = True
                 break
         prox, dist, meet = _contacts(ix, data)
