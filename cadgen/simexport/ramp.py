@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from .capstan import CapstanScalar
+from ..kinetics.few_poses import FewPoseTorques
 
 #: Tendon force step between levels (N); the "largest jump in theta1 per 0.1 N" is read from it.
 LEVEL_N = 0.1
@@ -98,10 +98,10 @@ def _contacts(ix: _Model, data: mujoco.MjData) -> tuple[bool, bool, bool]:
 class Capstan:
     """Applied joint forces that turn the frictionless MJCF flexors into the kinetic model's
     capstan flexors (see the module docstring); the kinetic model's torques are evaluated by
-    :class:`cadgen.simexport.capstan.CapstanScalar` (the same values, cheaply)."""
+    :class:`cadgen.kinetics.few_poses.FewPoseTorques` (the same values, cheaply)."""
 
     def __init__(self, params, lengths, mu, entry, open_theta):
-        self.scalar = CapstanScalar(params, lengths, entry)
+        self.scalar = FewPoseTorques(params, lengths, entry=entry, open_theta=open_theta)
         self.mu, self.entry, self.open_theta = mu, entry, open_theta
 
     def forces_nm(self, theta1, theta2, force_n, closing: bool) -> tuple[list, list]:
