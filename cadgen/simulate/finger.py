@@ -1,8 +1,9 @@
 """The finger as the simulator sees it: torque field of Eq. 1 per friction regime, and constraints.
 
 Torques come from :func:`cadgen.kinetics.torques.joint_torques` (one model for the whole
-project); this module only evaluates it at a pose and its finite-difference neighbours in one
-batched call. Constraints (all unilateral, g >= 0):
+project), evaluated at a pose and its finite-difference neighbours in one call by
+:class:`cadgen.kinetics.few_poses.FewPoseTorques` (the same values, without the fixed cost of
+the batched code on a handful of poses). Constraints (all unilateral, g >= 0):
 
 * joint stops: theta1 in [open pose, THETA1_MAX_DEG], theta2 in [THETA2_MIN_DEG, THETA2_MAX_DEG]
   (the distal joint cannot hyperextend; the paper's hardware stops it);
@@ -18,6 +19,7 @@ batched call. Constraints (all unilateral, g >= 0):
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -25,7 +27,7 @@ from ..catalog import load
 from ..design import Design
 from ..geometry.joint import joint_layout
 from ..kinetics.finger import pose_set
-from ..kinetics.torques import joint_torques
+from ..kinetics.few_poses import FewPoseTorques
 from ..kinetics.travel import THETA1_MAX_DEG, THETA2_MAX_DEG, THETA2_MIN_DEG  # noqa: F401  (the stops)
 from .solver import Constraint
 
@@ -65,10 +67,12 @@ class FingerModel:
     def theta1_limits(self) -> tuple[float, float]:
         return self.open_theta[0], np.radians(THETA1_MAX_DEG)
 
+    @cached_property
+    def _torques(self) -> FewPoseTorques:
+        return FewPoseTorques(self.params, self.lengths_mm, entry=self.entry, open_theta=self.open_theta)
+
     def _eval(self, theta1, theta2, mu):
-        return joint_torques(self.params, self.lengths_mm, np.atleast_1d(theta1),
-                             np.atleast_1d(theta2), mu=mu, entry=self.entry,
-                             open_theta=self.open_theta)
+        return self._torques.torques(theta1, theta2, mu)
 
     def torque_field(self, force_n: float, regime: str):
         """tau(theta) -> (tau (2,), J (2, 2)) with the motor pulling ``force_n`` while the tendon
