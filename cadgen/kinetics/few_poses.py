@@ -86,7 +86,9 @@ class FewPoseTorques:
             dist += [max(h[1], self.rr1), max(h[2], self.rr1), max(h[4], self.rr2), max(h[5], self.rr2)]
             rs += [self.r1, self.r1, self.r2, self.r2]
         beta = np.arccos([rs[k] / dist[k] for k in range(4 * n)]).tolist()
-        tangent = np.sqrt([dist[k] * dist[k] - rs[k] * rs[k] for k in range(4 * n)]).tolist() if with_length else None
+        tangent = None
+        if with_length:
+            tangent = np.sqrt([dist[k] * dist[k] - rs[k] * rs[k] for k in range(4 * n)]).tolist()
         segs, phis = [], []
         for i in range(n):
             vecs = geo[i]
