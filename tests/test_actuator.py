@@ -15,6 +15,7 @@ from cadgen.catalog.actuator_select import ROTATION_MARGIN, select_actuator, spo
 from cadgen.catalog.load import CatalogError
 from cadgen.design import design_from_dict, load_design
 from cadgen.errors import CadgenError, DesignError
+from cadgen.report.actuator import rotation_sentence
 
 
 def test_rows_carry_the_datasheet_figures_and_a_source():
@@ -230,3 +231,17 @@ def test_bad_actuator_section_is_one_line(key, value, expect):
     with pytest.raises(DesignError) as exc:
         design_from_dict(tables, "bad.toml")
     assert str(exc.value).startswith("bad.toml: ") and expect in str(exc.value) and "\n" not in str(exc.value)
+
+
+def test_rotation_sentence_asks_for_the_multi_turn_mode_only_when_one_range_is_too_short():
+    base = {"rotation_needed_deg": 331.4, "rotation_range_deg": 360.0, "multi_turn": True}
+    # 331.4 deg x 1.2 = 397.7 deg: more than one 360 deg range, and the servo has a multi-turn mode
+    long = rotation_sentence({**base, "rotation_with_margin_deg": 397.7})
+    assert "set the servo to its multi-turn (extended position) mode" in long
+    assert long.startswith("331.4° of spool rotation (397.7° with the margin) of its 360° range")
+    # within one range: the mode is mentioned as available, no instruction
+    short = rotation_sentence({**base, "rotation_needed_deg": 216.8, "rotation_with_margin_deg": 260.2})
+    assert "which a multi-turn mode extends" in short and "set the servo" not in short
+    # no multi-turn mode: neither (the selection refuses such a motor for a too-long stroke)
+    plain = rotation_sentence({**base, "multi_turn": False, "rotation_with_margin_deg": 260.2})
+    assert "multi-turn" not in plain

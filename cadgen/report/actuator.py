@@ -43,6 +43,20 @@ def plot_operating_point(op: dict, path: Path) -> None:
     figures.save_png(fig, path)
 
 
+def rotation_sentence(op: dict) -> str:
+    """The spool's rotation against the motor's range (bom.json ``actuator_operating_point``), and,
+    when one position-mode range does not hold the stroke with its margin but the motor has a
+    multi-turn mode, the instruction to use that mode: a maker who keeps the servo's default mode
+    would run into the range's end before the finger is shut."""
+    rot = (f"{fmt(op['rotation_needed_deg'])}° of spool rotation ({fmt(op['rotation_with_margin_deg'])}° with the"
+           f" margin) of its {fmt(op['rotation_range_deg'])}° range"
+           + (", which a multi-turn mode extends" if op["multi_turn"] else ""))
+    if op["multi_turn"] and op["rotation_with_margin_deg"] > op["rotation_range_deg"]:
+        rot += (": **set the servo to its multi-turn (extended position) mode before fitting the spool**, since"
+                " the stroke with its margin is more than one position-mode range")
+    return rot
+
+
 def actuator_section(ctx) -> list[Block]:
     """The section's blocks (and its plot, written into the output folder)."""
     doc = ctx.results["bom"].document
@@ -62,9 +76,7 @@ def actuator_section(ctx) -> list[Block]:
         return blocks
     (ctx.out / "img").mkdir(exist_ok=True)
     plot_operating_point(op, ctx.out / PLOT)
-    rot = (f"{fmt(op['rotation_needed_deg'])}° of spool rotation ({fmt(op['rotation_with_margin_deg'])}° with the"
-           f" margin) of its {fmt(op['rotation_range_deg'])}° range"
-           + (", which a multi-turn mode extends" if op["multi_turn"] else ""))
+    rot = rotation_sentence(op)
     blocks += [
         Block("p", (f"Chosen: **{op['part_id']}** ({choice['criterion']}: the "
                     f"{'cheapest' if choice['criterion'] == 'price' else 'lightest'} row that passes) on a "
