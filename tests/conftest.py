@@ -11,12 +11,25 @@ import pytest
 # (EGL) for the CLI, but test modules import mujoco first.
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from cadgen.pipeline import run_pipeline  # noqa: E402  (after MUJOCO_GL)
+from cadgen.design import load_design  # noqa: E402  (after MUJOCO_GL)
+from cadgen.geometry.validate import check_solid  # noqa: E402
+from cadgen.parts import assemble  # noqa: E402
+from cadgen.pipeline import run_pipeline  # noqa: E402
 
 from .test_golden import BUDGET_S as GOLDEN_BUDGET_S, SEED as GOLDEN_SEED, run_golden  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 TEMPLATES = ROOT / "templates"
+
+
+@pytest.fixture(scope="session")
+def velo_built():
+    """velo-paper assembled once per worker: (design, assembly, printed solids by name, their
+    checked meshes). Modules take copies of the dicts, so no test sees another's changes."""
+    design = load_design(TEMPLATES / "velo-paper.toml")
+    asm = assemble(design)
+    solids = {p.name: p.solid for p in asm.printed}
+    return design, asm, solids, {n: check_solid(n, s) for n, s in solids.items()}
 
 
 def pytest_collection_modifyitems(config, items):

@@ -30,12 +30,9 @@ VELO = ROOT / "templates" / "velo-paper.toml"
 
 
 @pytest.fixture(scope="module")
-def velo():
-    design = load_design(VELO)
-    asm = assemble(design)
-    solids = {p.name: p.solid for p in asm.printed}
-    meshes = {n: check_solid(n, s) for n, s in solids.items()}
-    return design, asm, solids, meshes
+def velo(velo_built):
+    design, asm, solids, meshes = velo_built
+    return design, asm, dict(solids), dict(meshes)
 
 
 def test_velo_paper_passes_every_assembly_check(velo):

@@ -1,29 +1,21 @@
 """The constraint tendon's cams and run in the built parts: the line crosses no wall at any pose
 of the fingertip range, and a part standing in its way is named by the gate."""
 
-from pathlib import Path
 
 import pytest
 
-from cadgen.design import load_design
 from cadgen.errors import StageError
 from cadgen.geometry import features as f
 from cadgen.geometry.constraint_cams import constraint_layout
 from cadgen.geometry.constraint_line import check_constraint_line
 from cadgen.geometry.parts import geometry
 from cadgen.geometry.validate import check_solid
-from cadgen.parts import assemble
-
-ROOT = Path(__file__).resolve().parents[1]
-VELO = ROOT / "templates" / "velo-paper.toml"
 
 
 @pytest.fixture(scope="module")
-def velo():
-    design = load_design(VELO)
-    asm = assemble(design)
-    solids = {p.name: p.solid for p in asm.printed}
-    return design, geometry(design, asm.hardware), solids, {n: check_solid(n, s) for n, s in solids.items()}
+def velo(velo_built):
+    design, asm, solids, meshes = velo_built
+    return design, geometry(design, asm.hardware), dict(solids), dict(meshes)
 
 
 def test_the_line_clears_every_part_over_the_fingertip_range(velo):

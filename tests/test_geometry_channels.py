@@ -2,12 +2,10 @@
 palm's flexor layout limit that used to show up as a part in several bodies."""
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from cadgen.design import load_design
 from cadgen.errors import StageError
 from cadgen.geometry import features as f
 from cadgen.geometry import parts as P
@@ -18,16 +16,11 @@ from cadgen.geometry.export import gate
 from cadgen.geometry.validate import check_solid, contains
 from cadgen.parts import assemble, hardware_for
 
-ROOT = Path(__file__).resolve().parents[1]
-VELO = ROOT / "templates" / "velo-paper.toml"
-
 
 @pytest.fixture(scope="module")
-def velo():
-    design = load_design(VELO)
-    asm = assemble(design)
-    solids = {p.name: p.solid for p in asm.printed}
-    return design, asm.hardware, solids, {n: check_solid(n, s) for n, s in solids.items()}
+def velo(velo_built):
+    design, asm, solids, meshes = velo_built
+    return design, asm.hardware, dict(solids), dict(meshes)
 
 
 def test_every_channel_and_bore_is_measured_and_walled(velo):
