@@ -30,6 +30,12 @@ LOCKVENV   := .venv-lock
 
 .PHONY: gripper test test-golden bench venv lock python clean
 
+# Byte-compiled at install, in parallel: the installed packages minus their own test suites
+# (never imported here; compiled on first import if ever), and cadgen's sources. pip compiles
+# every file one after the other (19 s CPU, most of the install); this is 11 s on both cores.
+# Python would compile the rest on import, and with PYTHONDONTWRITEBYTECODE set (as on CI) on
+# every import of every process.
+COMPILE_SKIP := /tests?/
 # The environment: exactly the locked wheels (hashes checked, no source builds, no resolver),
 # then cadgen itself without dependencies. Rebuilt whenever pyproject.toml or LOCK changes.
 $(STAMP): pyproject.toml $(LOCK)
@@ -42,9 +48,10 @@ $(STAMP): pyproject.toml $(LOCK)
 	fi; \
 	echo "creating $(VENV) with $$py ($$($$py -c 'import platform; print(platform.python_version())'))"; \
 	rm -rf $(VENV) && $$py -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --only-binary :all: --no-binary $(SDIST_ONLY) --require-hashes -r $(LOCK)
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-compile --no-deps --only-binary :all: --no-binary $(SDIST_ONLY) --require-hashes -r $(LOCK)
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-compile --no-deps --no-build-isolation -e .
 	$(BIN)/python -m pip check --disable-pip-version-check
+	$(BIN)/python -m compileall -q -j 0 -x '$(COMPILE_SKIP)' $$($(BIN)/python -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])') cadgen >/dev/null
 	@touch $(STAMP)
 
 venv: $(STAMP)
