@@ -40,16 +40,20 @@ def rosenbrock_problem():
 
 @pytest.mark.parametrize("method", ["cmaes", "lbfgs", "paper"])
 def test_each_method_finds_the_sphere_optimum(method):
-    res = minimize(sphere_problem(), method=method, max_evals=40_000, seed=1)
+    # 10,000 evaluations: L-BFGS spends whatever it is given on new starts (40,000 cost it 3.6 s
+    # of CPU for the same point); every method is within 1e-11 of the optimum (paper: 0.006).
+    res = minimize(sphere_problem(), method=method, max_evals=10_000, seed=1)
     # The paper's descent moves on a 1 % grid of the range (0.02 here), so it stops within a step.
     tol = 0.02 if method == "paper" else 1e-3
     np.testing.assert_allclose(res.x, 0.3, atol=tol)
-    assert res.nfev <= 40_000 and res.method == method
+    assert res.nfev <= 10_000 and res.method == method
 
 
 @pytest.mark.parametrize("method", ["cmaes", "lbfgs"])
 def test_rosenbrock_valley(method):
-    res = minimize(rosenbrock_problem(), method=method, max_evals=150_000, seed=2)
+    # 20,000 evaluations (both methods spend all they are given): |x - 1| is 1e-10 (cmaes) and
+    # 1.3e-6 (lbfgs) there; 150,000 cost L-BFGS 20 s of CPU for no change the test can see.
+    res = minimize(rosenbrock_problem(), method=method, max_evals=20_000, seed=2)
     np.testing.assert_allclose(res.x, 1.0, atol=2e-2)
     assert res.fun < 1e-3
 
@@ -135,7 +139,7 @@ def _stored(db):
 
 def test_database_survives_sigkill_and_the_same_command_resumes(tmp_path):
     db = tmp_path / "r.sqlite"
-    cmd = _cmd(db, 5, 120_000)  # some seconds of work; killed well before the end
+    cmd = _cmd(db, 5, 50_000)  # ~10 s of work on an idle core; killed after its first designs
     child = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     deadline = time.time() + 60
     while time.time() < deadline:
@@ -164,14 +168,14 @@ def test_database_survives_sigkill_and_the_same_command_resumes(tmp_path):
     assert data["best_S"] <= min(v for _i, v in before) + 1e-12
     with sqlite3.connect(db) as c:
         assert c.execute("SELECT status FROM runs WHERE id=1").fetchone()[0] == "done"
-    assert data["evaluations"] < 120_000  # only the rest of the budget was spent
+    assert data["evaluations"] < 50_000  # only the rest of the budget was spent
     assert nfev_before > 0
 
 
 def test_two_runs_can_write_one_database_at_once(tmp_path):
     db = tmp_path / "shared.sqlite"
-    procs = [subprocess.Popen(_cmd(db, seed, 60_000), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                              text=True) for seed in (1, 2)]
+    procs = [subprocess.Popen(_cmd(db, seed, 20_000), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                              text=True) for seed in (1, 2)]  # 20,000 each: seconds of work side by side
     outs = [p.communicate(timeout=180) for p in procs]
     assert all(p.returncode == 0 for p in procs), [o[1] for o in outs]
     results = [json.loads(o[0]) for o in outs]
