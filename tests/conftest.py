@@ -12,6 +12,7 @@ import pytest
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 from cadgen.design import load_design  # noqa: E402  (after MUJOCO_GL)
+from cadgen.geometry.export import write_build  # noqa: E402
 from cadgen.geometry.validate import check_solid  # noqa: E402
 from cadgen.parts import assemble  # noqa: E402
 from cadgen.pipeline import run_pipeline  # noqa: E402
@@ -30,6 +31,16 @@ def velo_built():
     asm = assemble(design)
     solids = {p.name: p.solid for p in asm.printed}
     return design, asm, solids, {n: check_solid(n, s) for n, s in solids.items()}
+
+
+@pytest.fixture(scope="session")
+def velo_written(velo_built, tmp_path_factory):
+    """velo_built's assembly gated and written (no renders) once per worker: (design, assembly,
+    folder, build summary). The mandrel tests measure its files; the rebuild test writes a fresh
+    assembly beside it and compares byte for byte. Treat the folder as read-only."""
+    design, asm, _solids, _meshes = velo_built
+    out = tmp_path_factory.mktemp("velo-written") / "build"
+    return design, asm, out, write_build(design, asm, out, renders=False)
 
 
 def pytest_collection_modifyitems(config, items):

@@ -24,6 +24,9 @@ from cadgen.parts import assemble
 from cadgen.geometry.validate import (check_interference, check_joint_walls, check_solid, contains,
                                       ring_points, routing_points)
 
+#: Shares conftest.py's velo_written build with tests/test_mandrels.py (one worker computes it).
+pytestmark = pytest.mark.xdist_group("velo_written")
+
 ROOT = Path(__file__).resolve().parents[1]
 TEMPLATES = sorted(ROOT.glob("templates/*.toml"))
 VELO = ROOT / "templates" / "velo-paper.toml"
@@ -185,11 +188,13 @@ def test_lay_flat_puts_the_largest_face_on_the_bed():
     assert area == pytest.approx(600.0)
 
 
-def test_build_writes_every_file_and_rebuilds_byte_identical(tmp_path):
+def test_build_writes_every_file_and_rebuilds_byte_identical(velo_written, tmp_path):
+    # "a": the session's velo-paper build (conftest.py: load_design, assemble, write_build without
+    # renders); "b": the same design loaded, assembled and written again here.
+    _design, _asm, a, summary = velo_written
     design = load_design(VELO)
-    summary = write_build(design, assemble(design), tmp_path / "a", renders=False)
     write_build(design, assemble(design), tmp_path / "b", renders=False)
-    files = sorted(p.relative_to(tmp_path / "a") for p in (tmp_path / "a").rglob("*") if p.is_file())
+    files = sorted(p.relative_to(a) for p in a.rglob("*") if p.is_file())
     kit = [e["stl"] for e in summary["mandrel_kit"] if e["stl"]]
     assert len(kit) == 8  # velo-paper: r2 + 0.5 and + 1.0 lie beyond the search bounds
     assert [str(p) for p in files] == sorted(["assembly.stl", "assembly_closed.glb", "assembly_open.glb", "build.json",
@@ -197,16 +202,17 @@ def test_build_writes_every_file_and_rebuilds_byte_identical(tmp_path):
                                               "stl/distal_link.stl",
                                               "stl/mandrel_j1.stl", "stl/mandrel_j2.stl", "stl/motor_bracket.stl",
                                               "stl/palm.stl", "stl/proximal_link.stl", "stl/spool.stl", *kit])
+    assert sorted(p.relative_to(tmp_path / "b") for p in (tmp_path / "b").rglob("*") if p.is_file()) == files
     for rel in files:
-        assert (tmp_path / "a" / rel).read_bytes() == (tmp_path / "b" / rel).read_bytes(), rel
-    with zipfile.ZipFile(io.BytesIO((tmp_path / "a" / "plate.3mf").read_bytes())) as z:
+        assert (a / rel).read_bytes() == (tmp_path / "b" / rel).read_bytes(), rel
+    with zipfile.ZipFile(io.BytesIO((a / "plate.3mf").read_bytes())) as z:
         model = z.read("3D/3dmodel.model").decode()
     # palm, 2 proximal and 2 distal links, 2 + 2 mandrels, 2 constraint cam plates, the spool and
     # the motor bracket
     assert model.count("<object ") == 13 and model.count("<item ") == 13
     xs = [float(t.split('"')[1]) for t in model.split('<vertex x=')[1:]]
     assert 0.0 <= min(xs) and max(xs) <= BED_MM
-    assert not list(tmp_path.glob(".*"))  # no temporary folders left behind
+    assert not list(tmp_path.glob(".*")) and not list(a.parent.glob(".*"))  # no temporary folders left behind
 
 
 def test_threemf_is_deterministic():

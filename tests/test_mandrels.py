@@ -20,24 +20,24 @@ from cadgen.geometry.constraint_cams import constraint_layout
 from cadgen.geometry.validate import check_mandrel_keys
 from cadgen.kinetics.cost import CostConfig, cost, design_lengths
 from cadgen.simulate.quasistatic import simulate
-from cadgen.geometry.export import write_build
 from cadgen.geometry.mandrel import MANDREL_LIP_MM, flange_lip_mm, mandrel_layout, radius_limits
 from cadgen.geometry.mandrel_kit import entry_problem
 from cadgen.geometry.orient import choose, oriented
 from cadgen.geometry.parts import geometry
 from cadgen.parts import assemble
 
+#: Shares conftest.py's velo_written build with tests/test_geometry_build.py (one worker computes it).
+pytestmark = pytest.mark.xdist_group("velo_written")
+
 ROOT = Path(__file__).resolve().parents[1]
 VELO = ROOT / "templates" / "velo-paper.toml"
 
 
 @pytest.fixture(scope="module")
-def built(tmp_path_factory):
-    design = load_design(VELO)
-    asm = assemble(design)
-    out = tmp_path_factory.mktemp("mandrels") / "build"
-    summary = write_build(design, asm, out, renders=False)
-    return design, asm, out, summary
+def built(velo_written):
+    """velo-paper assembled, gated and written without renders (conftest.py: shared with the
+    rebuild test, on one worker)."""
+    return velo_written
 
 
 def _radii_at(mesh: trimesh.Trimesh, z: float) -> np.ndarray:
