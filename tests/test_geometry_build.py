@@ -43,10 +43,13 @@ def polygon_area(n, r):
 
 
 @pytest.mark.parametrize("template", TEMPLATES, ids=[t.stem for t in TEMPLATES])
-def test_every_template_builds_with_catalog_parts_and_passes_the_gate(template):
-    design = load_design(template)
-    asm = assemble(design)
-    summary = gate(design, asm)
+def test_every_template_builds_with_catalog_parts_and_passes_the_gate(template, request):
+    if template == VELO:  # already loaded, assembled and gated by the session's build (conftest.py)
+        _design, asm, _out, summary = request.getfixturevalue("velo_written")
+    else:
+        design = load_design(template)
+        asm = assemble(design)
+        summary = gate(design, asm)
     assert summary["max_neighbour_overlap_mm3"] < 1.0
     assert {p.name: p.quantity for p in asm.printed} == {"palm": 1, "proximal_link": 2, "distal_link": 2,
                                                          "mandrel_j1": 2, "mandrel_j2": 2, "constraint_cam_j2": 2,
