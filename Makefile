@@ -64,7 +64,8 @@ gripper: $(STAMP)
 	$(BIN)/cadgen gripper templates/default.toml --out out/gripper
 
 # Both cores (pytest-xdist): each test file runs on one worker; the files that share the
-# pipeline fixture (tests/conftest.py: first_run) are one group, so it is computed once.
+# pipeline fixture (tests/conftest.py: first_run) are one group, so it is computed once, and so
+# are the two that share velo-paper's written build (velo_written).
 # A serial run: `make test TEST_ARGS=`.
 TEST_ARGS ?= -n 2 --dist loadgroup
 test: $(STAMP)
