@@ -35,7 +35,6 @@ MAX_CHUNKS = 2  # a batch is split into at most this many chunks (one per worker
 # the kinetic objective costs about 1.6 ms of fixed overhead) ...
 MIN_CHUNK_ROWS = 32  # ... of at least this many rows
 
-_FORKED: list = []  # what forked workers inherit: [function]
 
 
 def default_workers() -> int:
@@ -70,50 +69,105 @@ def _worker_init() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def _call_forked(args):
-    index, payload = args
-    return _FORKED[index](payload)
-
-
 class RowPool:
-    """Evaluate ``fn(X) -> tuple of (N,) arrays`` chunk by chunk, on ``workers`` processes."""
+    """Evaluate ``fn(X) -> tuple of (N,) arrays`` chunk by chunk, on ``workers`` processes.
+
+    Chunk i of a batch goes to process i mod workers (process 0 is this one). Each helper is a
+    forked process with its own pipe: this process writes a helper's chunks to its pipe, evaluates
+    its own, then reads the helpers' results. No pool with handler threads: such a thread must
+    win the GIL from this (busy) process's main thread before a chunk even leaves, which can take
+    the interpreter's whole switch interval (5 ms, as long as a chunk's evaluation), so the helper
+    started late and the two cores were hardly ever busy at once."""
 
     def __init__(self, fn: Callable[[np.ndarray], tuple], workers: int | None = None):
         self.fn = fn
         self.workers = default_workers() if workers is None else max(int(workers), 1)
         if mp.current_process().daemon:
             self.workers = 1
-        self._pool = None
-        self._index = None
+        self._helpers: list = []  # (process, connection)
 
     def __enter__(self) -> "RowPool":
         if self.workers > 1:
-            _FORKED.append(self.fn)
-            self._index = len(_FORKED) - 1
-            # This process evaluates the first chunk itself: one worker fewer.
-            self._pool = mp.get_context("fork").Pool(self.workers - 1, initializer=_worker_init)
+            ctx = mp.get_context("fork")
+            try:
+                for _ in range(self.workers - 1):
+                    here, there = ctx.Pipe(duplex=True)
+                    proc = ctx.Process(target=_row_helper_main, args=(self.fn, there), daemon=True)
+                    proc.start()
+                    there.close()
+                    self._helpers.append((proc, here))
+            except BaseException:
+                self.close()
+                raise
         return self
 
     def __exit__(self, *exc) -> None:
         self.close()
 
     def close(self) -> None:
-        if self._pool is not None:
-            self._pool.terminate()
-            self._pool.join()
-            self._pool = None
-            _FORKED[self._index] = None
+        for proc, conn in self._helpers:
+            try:
+                conn.send(None)  # the helper's sign to end
+            except OSError:
+                pass
+            conn.close()
+        for proc, _conn in self._helpers:
+            proc.join(timeout=1.0)
+            if proc.is_alive():
+                proc.terminate()
+                proc.join()
+        self._helpers = []
 
     def __call__(self, X: np.ndarray) -> tuple:
         parts = [X[a:b] for a, b in chunk_bounds(len(X))]
-        if self._pool is None or len(parts) == 1:
+        procs = 1 + len(self._helpers)
+        if procs == 1 or len(parts) == 1:
             results = [self.fn(p) for p in parts]
         else:
-            rest = self._pool.map_async(_call_forked, [(self._index, p) for p in parts[1:]])
-            first = self.fn(parts[0])
-            results = [first, *rest.get()]
+            sent = {}  # chunk index -> the helper that evaluates it
+            for i in range(len(parts)):
+                if i % procs:
+                    conn = self._helpers[i % procs - 1][1]
+                    conn.send(parts[i])
+                    sent[i] = conn
+            results = [None] * len(parts)
+            for i in range(0, len(parts), procs):
+                results[i] = self.fn(parts[i])
+            failure = None
+            for i, conn in sent.items():  # read every answer, so no pipe is left out of step
+                try:
+                    ok, out = conn.recv()
+                except EOFError:
+                    ok, out = False, RuntimeError("a row worker ended without its results")
+                if ok:
+                    results[i] = out
+                elif failure is None:
+                    failure = out
+            if failure is not None:
+                raise failure
         return tuple(np.concatenate([np.asarray(r[k], dtype=float) for r in results])
                      for k in range(len(results[0])))
+
+
+def _row_helper_main(fn: Callable, conn) -> None:
+    """A RowPool helper: evaluate each chunk that arrives and send (True, result) or (False,
+    error) back, until None (or the pipe's end) arrives."""
+    _worker_init()
+    while True:
+        try:
+            X = conn.recv()
+        except (EOFError, OSError):
+            return
+        if X is None:
+            return
+        try:
+            message = (True, fn(X))
+        except Exception as exc:  # handed to the parent, which raises it
+            message = (False, exc)
+        try:
+            conn.send(message)
+        except Exception as exc:  # an unpicklable result or error: say what it was
+            conn.send((False, RuntimeError(f"a row chunk's result could not be sent: {exc!r}")))
 
 
 def map_ordered(fn: Callable, jobs: Sequence, workers: int | None = None) -> list:
