@@ -115,18 +115,20 @@ class BehaviourMargins:
 
 def behaviour_margins(params, lengths, cfg: CostConfig, open_force_n: float = 0.0,
                       envelop_force_margin: float = 0.0, *, arm_correction=None,
-                      set_grid: FlexGrid | None = None) -> BehaviourMargins:
+                      set_grid: FlexGrid | None = None, poses: BehaviourPoses | None = None) -> BehaviourMargins:
     """Margins of the conditions for N designs (see the module docstring). ``envelops`` and
     ``envelops_set`` (on ``set_grid``, the object set's flex paths) are checked at
     (1 - envelop_force_margin) x f_envel, so the finger envelops with that much of the enveloping
     force to spare; ``arm_correction`` evaluates a built finger's flexor arms instead of the
-    model's."""
-    bp = behaviour_poses(cfg)
+    model's. ``poses``: :func:`behaviour_poses` of ``cfg``, when the caller keeps it (a search
+    evaluates thousands of batches on the same poses)."""
+    bp = behaviour_poses(cfg) if poses is None else poses
     ps = cfg.poses
     th1 = np.concatenate([bp.path_theta1, bp.env_theta1, bp.blocked_theta1])
     th2 = np.concatenate([bp.path_theta2, bp.env_theta2, bp.blocked_theta2])
     # One flexor path for both friction regimes (closing +mu, releasing -mu).
-    flexor = flexor_path(params, lengths, th1, th2, entry=cfg.entry, open_theta=(ps.open_theta1, ps.open_theta2))
+    flexor = flexor_path(params, lengths, th1, th2, entry=cfg.entry, open_theta=(ps.open_theta1, ps.open_theta2),
+                         length=False)
     tq = torques_at(flexor, mu=cfg.mu, arm_correction=arm_correction)
     n_path, n_env = bp.path_theta1.size, bp.env_theta1.size
     path = slice(0, n_path)
@@ -144,11 +146,9 @@ def behaviour_margins(params, lengths, cfg: CostConfig, open_force_n: float = 0.
 
     back = torques_at(flexor.columns(slice(0, n_path + n_env)), mu=-cfg.mu, arm_correction=arm_correction)
     opens = open_margin(tq.passive1, tq.passive2)
-    if open_force_n > 0:
-        pad = np.zeros((back.fric1.shape[0], th1.size - n_path - n_env))
-        opens = np.minimum(opens, open_margin(
-            open_force_n * np.concatenate([back.fric1, pad], axis=1) + tq.passive1,
-            open_force_n * np.concatenate([back.fric2, pad], axis=1) + tq.passive2))
+    if open_force_n > 0:  # (open_margin reads the path and enveloping poses only)
+        opens = np.minimum(opens, open_margin(open_force_n * back.fric1 + tq.passive1[:, :n_path + n_env],
+                                              open_force_n * back.fric2 + tq.passive2[:, :n_path + n_env]))
 
     # Release: letting go, the four-bar passes a pose at the force where the reversed-friction
     # Q vanishes, f_rel = -Q_passive / Q_per_newton (clipped to 0 ... top of the closing window;
@@ -165,18 +165,20 @@ def behaviour_margins(params, lengths, cfg: CostConfig, open_force_n: float = 0.
     size = np.maximum(np.hypot(t1, t2) + np.hypot(p1, p2), 1e-12)
     releases = np.min(-(t2 + p2) / size, axis=1)
 
-    # Parallel closing over the force window.
+    # Parallel closing over the force window (the moving torques on the path's poses only).
     closes = None
+    fric1, fric2 = tq.fric1[:, path], tq.fric2[:, path]
     for f in cfg.f_close:
-        c1, c2 = tq.moving(f)
-        n = _norm(c1[:, path], c2[:, path])
-        m = np.min(np.minimum((c1[:, path] - c2[:, path]) / n, -c2[:, path] / n), axis=1)
+        c1, c2 = f * fric1 + p1, f * fric2 + p2
+        n = _norm(c1, c2)
+        m = np.min(np.minimum((c1 - c2) / n, -c2 / n), axis=1)
         closes = m if closes is None else np.minimum(closes, m)
 
     # Enveloping once the proximal link is blocked.
     f_env = (1.0 - envelop_force_margin) * cfg.f_envel
-    e1, e2 = tq.moving(f_env)
-    envelops = np.min(_unit_margin(e2[:, blocked], e1[:, blocked], e2[:, blocked]), axis=1)
+    e1 = f_env * tq.fric1[:, blocked] + tq.passive1[:, blocked]
+    e2 = f_env * tq.fric2[:, blocked] + tq.passive2[:, blocked]
+    envelops = np.min(_unit_margin(e2, e1, e2), axis=1)
     if set_grid is None:
         envelops_set = np.full(envelops.shape, np.nan)
     else:
@@ -204,10 +206,13 @@ def holding_force(tq, sel) -> np.ndarray:
 
 def behaviour_violation(params, lengths, cfg: CostConfig, *, min_margin: float,
                         no_snap_through: bool, open_force_n: float = 0.0,
-                        envelop_force_margin: float = 0.0, set_grid: FlexGrid | None = None) -> np.ndarray:
+                        envelop_force_margin: float = 0.0, set_grid: FlexGrid | None = None,
+                        poses: BehaviourPoses | None = None) -> np.ndarray:
     """How far (N,) designs are from meeting every required condition with ``min_margin``
-    (``envelops_set`` too when ``set_grid`` holds the object set's flex paths)."""
-    m = behaviour_margins(params, lengths, cfg, open_force_n, envelop_force_margin, set_grid=set_grid)
+    (``envelops_set`` too when ``set_grid`` holds the object set's flex paths; ``poses`` as in
+    :func:`behaviour_margins`)."""
+    m = behaviour_margins(params, lengths, cfg, open_force_n, envelop_force_margin, set_grid=set_grid,
+                          poses=poses)
     v = (np.maximum(min_margin - m.opens, 0.0) + np.maximum(min_margin - m.closes_parallel, 0.0)
          + np.maximum(min_margin - m.releases_parallel, 0.0) + np.maximum(min_margin - m.envelops, 0.0))
     if no_snap_through:

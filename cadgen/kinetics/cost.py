@@ -106,7 +106,8 @@ def cost_terms(params, lengths, cfg: CostConfig, *, arm_correction=None) -> np.n
     (``arm_correction``: a built finger's flexor arms, :class:`~cadgen.kinetics.torques.ArmCorrection`)."""
     ps = cfg.poses
     tq = joint_torques(params, lengths, ps.theta1, ps.theta2, mu=cfg.mu, entry=cfg.entry,
-                       open_theta=(ps.open_theta1, ps.open_theta2), arm_correction=arm_correction)
+                       open_theta=(ps.open_theta1, ps.open_theta2), arm_correction=arm_correction,
+                       length=False)
     ft = ps.kind == FINGERTIP
     en = ps.kind == ENVELOPING
     lengths = np.asarray(lengths, dtype=float)

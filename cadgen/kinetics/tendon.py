@@ -23,7 +23,8 @@ wraps exactly when that is positive; it releases the disc when it reaches zero.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -32,16 +33,51 @@ TWO_PI = 2.0 * np.pi
 
 @dataclass(frozen=True)
 class StringSegment:
-    """A string from A to B past one disc. Arrays share the broadcast shape of the inputs."""
+    """A string from A to B past one disc. Arrays share the broadcast shape of the inputs.
 
-    length: np.ndarray  # mm
+    The moment arm, wrap and contact are computed at once; the length and the travel directions
+    on first use (a search needs only some of them: the torques never read the length)."""
+
     arm: np.ndarray  # mm; moment about O of a unit tension pulling B back towards A
     wrap: np.ndarray  # rad, >= 0; arc angle in contact with the disc
     wrapped: np.ndarray  # bool
-    ua_x: np.ndarray  # unit travel direction leaving A
-    ua_y: np.ndarray
-    ub_x: np.ndarray  # unit travel direction arriving at B
-    ub_y: np.ndarray
+    _tangent: tuple = field(repr=False, compare=False)  # d_a, d_b, r, wrap (unclipped), s_len
+    _angles: tuple = field(repr=False, compare=False)  # alpha_a, beta_a, alpha_b, beta_b, ux, uy
+
+    @cached_property
+    def length(self) -> np.ndarray:
+        """mm: tangent - arc - tangent where the string wraps, the straight span elsewhere."""
+        d_a, d_b, r, wrap, s_len = self._tangent
+        t_len = np.sqrt(d_a * d_a - r * r) + np.sqrt(d_b * d_b - r * r) + r * np.maximum(wrap, 0.0)
+        return np.where(self.wrapped, t_len, s_len)
+
+    @cached_property
+    def _leaving_a(self) -> tuple[np.ndarray, np.ndarray]:
+        alpha_a, beta_a, _alpha_b, _beta_b, ux, uy = self._angles
+        return _direction(self.wrapped, alpha_a - beta_a, ux, uy)
+
+    @cached_property
+    def _arriving_b(self) -> tuple[np.ndarray, np.ndarray]:
+        _alpha_a, _beta_a, alpha_b, beta_b, ux, uy = self._angles
+        return _direction(self.wrapped, alpha_b + beta_b, ux, uy)
+
+    @property
+    def ua_x(self) -> np.ndarray:
+        """Unit travel direction leaving A (x)."""
+        return self._leaving_a[0]
+
+    @property
+    def ua_y(self) -> np.ndarray:
+        return self._leaving_a[1]
+
+    @property
+    def ub_x(self) -> np.ndarray:
+        """Unit travel direction arriving at B (x)."""
+        return self._arriving_b[0]
+
+    @property
+    def ub_y(self) -> np.ndarray:
+        return self._arriving_b[1]
 
 
 def string_past_disc(ax, ay, bx, by, ox, oy, r) -> StringSegment:
@@ -72,34 +108,30 @@ def string_past_disc(ax, ay, bx, by, ox, oy, r) -> StringSegment:
     # Moment about O of a unit force at B pointing back to A: (B - O) x (A - B) / |AB|.
     arm_straight = (pbx * (-uy) - pby * (-ux))
 
-    # Tangent - arc - tangent. Travel is clockwise about O, so the tangent direction at the
-    # rim point of polar angle phi is (sin phi, -cos phi).
-    t_len = np.sqrt(d_a * d_a - r * r) + np.sqrt(d_b * d_b - r * r) + r * np.maximum(wrap, 0.0)
+    # Tangent - arc - tangent (StringSegment.length). Travel is clockwise about O, so the
+    # tangent direction at the rim point of polar angle phi is (sin phi, -cos phi).
     return StringSegment(
-        length=np.where(wrapped, t_len, s_len),
         arm=np.where(wrapped, r, arm_straight),
         wrap=np.where(wrapped, wrap, 0.0),
         wrapped=wrapped,
-        **_directions(wrapped, alpha_a - beta_a, alpha_b + beta_b, ux, uy),
+        _tangent=(d_a, d_b, r, wrap, s_len),
+        _angles=(alpha_a, beta_a, alpha_b, beta_b, ux, uy),
     )
 
 
-def _directions(wrapped, phi_a, phi_b, ux, uy) -> dict[str, np.ndarray]:
-    """The travel directions leaving A and arriving at B: (sin phi, -cos phi) where the string
-    wraps, the straight direction (ux, uy) elsewhere. The same values as np.where over sin and
-    cos of every element, but the sines and cosines (float64 sin and cos are the string's
-    slowest operations, evaluated element by element) only where the string wraps."""
+def _direction(wrapped, phi, ux, uy) -> tuple[np.ndarray, np.ndarray]:
+    """The travel direction at one end: (sin phi, -cos phi) where the string wraps, the straight
+    direction (ux, uy) elsewhere. The same values as np.where over sin and cos of every element,
+    but the sines and cosines (float64 sin and cos are the string's slowest operations,
+    evaluated element by element) only where the string wraps."""
     shape = wrapped.shape
-    out = {}
-    for end, phi in (("a", phi_a), ("b", phi_b)):
-        x = np.array(np.broadcast_to(ux, shape))
-        y = np.array(np.broadcast_to(uy, shape))
-        if wrapped.any():
-            np.sin(phi, out=x, where=wrapped)
-            np.cos(phi, out=y, where=wrapped)
-            np.negative(y, out=y, where=wrapped)
-        out[f"u{end}_x"], out[f"u{end}_y"] = x, y
-    return out
+    x = np.array(np.broadcast_to(ux, shape))
+    y = np.array(np.broadcast_to(uy, shape))
+    if wrapped.any():
+        np.sin(phi, out=x, where=wrapped)
+        np.cos(phi, out=y, where=wrapped)
+        np.negative(y, out=y, where=wrapped)
+    return x, y
 
 
 def _sweep(diff):

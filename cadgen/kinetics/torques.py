@@ -41,7 +41,7 @@ class Torques:
     free2: np.ndarray
     passive1: np.ndarray  # joint springs + extensor (the whole torque at f = 0)
     passive2: np.ndarray
-    flexor_length: np.ndarray  # mm, t0 to t3 along the path
+    flexor_length: np.ndarray | None  # mm, t0 to t3 along the path (None: not asked for)
     extensor_force: np.ndarray  # N
     wrapped1: np.ndarray  # bool: flexor on mandrel 1
     wrapped2: np.ndarray
@@ -135,30 +135,57 @@ class FlexorPath:
     angle2: np.ndarray  # direction change between J1 and J2: turns at t1 and t2 + wrap 2
     passive1: np.ndarray
     passive2: np.ndarray
-    flexor_length: np.ndarray
+    flexor_length: np.ndarray | None  # None: not asked for
     extensor_force: np.ndarray
     wrapped1: np.ndarray
     wrapped2: np.ndarray
 
     def columns(self, sel: slice) -> "FlexorPath":
         """The same path at the poses ``sel`` only."""
-        return FlexorPath(*(getattr(self, f.name)[..., sel] for f in fields(self)))
+        return FlexorPath(*(None if (v := getattr(self, f.name)) is None else v[..., sel] for f in fields(self)))
 
 
-def flexor_path(params, lengths, theta1, theta2, *, entry=(0.0, 1.0), open_theta=(0.0, 0.0)) -> FlexorPath:
-    """The friction-independent part of :func:`joint_torques` for N designs at P poses."""
+def flexor_path(params, lengths, theta1, theta2, *, entry=(0.0, 1.0), open_theta=(0.0, 0.0),
+                length: bool = True) -> FlexorPath:
+    """The friction-independent part of :func:`joint_torques` for N designs at P poses; without
+    ``length`` the flexor's length is left out (None), which the torques do not need."""
     th1, th2 = _poses(theta1, theta2)
-    j1, j2, d12 = flexor_sides(params, lengths, th1, th2, entry=entry)
-    seg1, turn0, turn1 = j1
-    seg2, turn2 = j2
     k1, pre1, k2, pre2, kl, dl, r1, r2 = _columns(params)[8:]
     passive1, passive2, f_ext = passive_torques((k1, pre1, k2, pre2, kl, dl, r1, r2), th1, th2, open_theta)
+    at = _distinct_theta1(th1, th2)
+    if at is None:
+        j1, j2, d12 = flexor_sides(params, lengths, th1, th2, entry=entry)
+        seg1, turn0, turn1 = j1
+        seg2, turn2 = j2
+        return FlexorPath(
+            theta1=th1, theta2=th2, arm1=seg1.arm, arm2=seg2.arm,
+            angle1=turn0 + seg1.wrap, angle2=turn1 + turn2 + seg2.wrap,
+            passive1=passive1, passive2=passive2,
+            flexor_length=seg1.length + d12 + seg2.length if length else None, extensor_force=f_ext,
+            wrapped1=seg1.wrapped, wrapped2=seg2.wrapped)
+    # The J1 side (t0, mandrel 1, t1 and the t1-t2 span) depends on theta1 alone: computed once
+    # per distinct theta1 and spread over the poses, value for value what every pose would give.
+    distinct, back = at
+    (seg1, turn0, turn1), _, d12 = flexor_sides(params, lengths, distinct, np.zeros_like(distinct),
+                                                entry=entry, j2=False)
+    _, (seg2, turn2), _ = flexor_sides(params, lengths, th1, th2, entry=entry, j1=False)
     return FlexorPath(
-        theta1=th1, theta2=th2, arm1=seg1.arm, arm2=seg2.arm,
-        angle1=turn0 + seg1.wrap, angle2=turn1 + turn2 + seg2.wrap,
+        theta1=th1, theta2=th2, arm1=seg1.arm[:, back], arm2=seg2.arm,
+        angle1=(turn0 + seg1.wrap)[:, back], angle2=turn1[:, back] + turn2 + seg2.wrap,
         passive1=passive1, passive2=passive2,
-        flexor_length=seg1.length + d12 + seg2.length, extensor_force=f_ext,
-        wrapped1=seg1.wrapped, wrapped2=seg2.wrapped)
+        flexor_length=(seg1.length + d12)[:, back] + seg2.length if length else None, extensor_force=f_ext,
+        wrapped1=seg1.wrapped[:, back], wrapped2=seg2.wrapped)
+
+
+def _distinct_theta1(th1, th2):
+    """(distinct theta1 (P',), index (P,) back to the poses) when one row of poses, shared by
+    every design, repeats some theta1 (compared bit for bit); else None."""
+    if th1.shape[0] != 1 or th1.shape != th2.shape:
+        return None
+    bits, first, back = np.unique(th1[0].view(np.int64), return_index=True, return_inverse=True)
+    if bits.size == th1.shape[1]:
+        return None
+    return th1[0, first], back
 
 
 def _poses(theta1, theta2):
@@ -227,10 +254,13 @@ def torques_at(path: FlexorPath, *, mu: float, arm_correction: ArmCorrection | N
 
 
 def joint_torques(params, lengths, theta1, theta2, *, mu: float, entry=(0.0, 1.0),
-                  open_theta=(0.0, 0.0), arm_correction: ArmCorrection | None = None) -> Torques:
+                  open_theta=(0.0, 0.0), arm_correction: ArmCorrection | None = None,
+                  length: bool = True) -> Torques:
     """Evaluate the torque components for N designs at P poses (see the module docstring).
-    ``arm_correction`` replaces the model's flexor arms by a built finger's."""
-    return torques_at(flexor_path(params, lengths, theta1, theta2, entry=entry, open_theta=open_theta),
+    ``arm_correction`` replaces the model's flexor arms by a built finger's; without ``length``
+    ``flexor_length`` is None."""
+    return torques_at(flexor_path(params, lengths, theta1, theta2, entry=entry, open_theta=open_theta,
+                                  length=length),
                       mu=mu, arm_correction=arm_correction)
 
 

@@ -34,7 +34,7 @@ from .. import limits
 from ..design import KINETIC_PARAMS, Design
 from ..limits import MAX_PRETENSION_RAD
 from ..errors import DesignError
-from ..kinetics.behaviour import behaviour_violation, design_set_grid
+from ..kinetics.behaviour import BehaviourPoses, behaviour_poses, behaviour_violation, design_set_grid
 from ..kinetics.envelop_set import FlexGrid
 from ..kinetics.cost import CostConfig, cost, design_lengths
 from ..kinetics.spans import exit_violation, free_spans, joint_samples, post_gap_violation, turns_of
@@ -109,8 +109,15 @@ class KineticSearch:
         return self.design.with_kinetic_vector(self.full(x)[0])
 
 
-def kinetic_violation(params: np.ndarray, design: Design, cfg: CostConfig | None = None) -> np.ndarray:
-    """Sum of the feasibility rules' violations for (N, 16) parameter rows (0 = feasible)."""
+def exit_samples(design: Design) -> tuple[np.ndarray, np.ndarray]:
+    """The theta1 and theta2 samples (rad) the exit rules check the free spans at."""
+    return joint_samples(design.model, step_rad=EXIT_SAMPLE_STEP_RAD, margin_rad=EXIT_SAMPLE_MARGIN_RAD)
+
+
+def kinetic_violation(params: np.ndarray, design: Design, cfg: CostConfig | None = None, *,
+                      samples: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+    """Sum of the feasibility rules' violations for (N, 16) parameter rows (0 = feasible).
+    ``samples``: :func:`exit_samples` of the design, when the caller keeps it."""
     cfg = cfg or CostConfig.from_model(design.model)
     P = np.atleast_2d(params)
     d = design.dimensions
@@ -149,7 +156,7 @@ def kinetic_violation(params: np.ndarray, design: Design, cfg: CostConfig | None
         v += np.sum(over(MIN_POINT_GAP_MM, gap), axis=1)
     # Flexor exits that can carry the free spans (see cadgen.kinetics.spans).
     fab = design.fabrication
-    th1, th2 = joint_samples(design.model, step_rad=EXIT_SAMPLE_STEP_RAD, margin_rad=EXIT_SAMPLE_MARGIN_RAD)
+    th1, th2 = exit_samples(design) if samples is None else samples
     spans = free_spans(P, lengths, th1, th2, entry=design.model.flexor_entry)  # once for both rules
     v += exit_violation(turns_of(spans), radius_mm=fab.min_bend_radius_mm + fab.tendon_diameter_mm / 2,
                         max_miss_mm=fab.max_arm_error_mm, min_turn_rad=EXIT_MIN_TURN_RAD)
@@ -168,17 +175,20 @@ def kinetic_violation(params: np.ndarray, design: Design, cfg: CostConfig | None
 
 
 def total_violation(params: np.ndarray, design: Design, cfg: CostConfig,
-                    set_grid: FlexGrid | None = None) -> np.ndarray:
+                    set_grid: FlexGrid | None = None, *, samples=None,
+                    poses: BehaviourPoses | None = None) -> np.ndarray:
     """Fabrication rules plus, when the template requires them, the behaviour conditions
     (``set_grid``: the design's :func:`~cadgen.kinetics.behaviour.design_set_grid`, computed here
-    when not given)."""
-    v = kinetic_violation(params, design, cfg)
+    when not given; ``samples``: :func:`exit_samples`, ``poses``:
+    :func:`~cadgen.kinetics.behaviour.behaviour_poses`, both computed here when not given)."""
+    v = kinetic_violation(params, design, cfg, samples=samples)
     b = design.behaviour
     if b.require:
         grid = design_set_grid(design) if set_grid is None else set_grid
         v = v + behaviour_violation(params, design_lengths(design), cfg, min_margin=b.min_margin,
                                     no_snap_through=b.no_snap_through, open_force_n=b.open_force_n,
-                                    envelop_force_margin=b.envelop_force_margin, set_grid=grid)
+                                    envelop_force_margin=b.envelop_force_margin, set_grid=grid,
+                                    poses=poses)
     return v
 
 
@@ -203,6 +213,8 @@ def kinetic_problem(design: Design, fixed: dict[str, float] | None = None,
     cfg = CostConfig.from_model(design.model)
     lengths = design_lengths(design)
     grid = design_set_grid(design)
+    samples = exit_samples(design)
+    poses = behaviour_poses(cfg)
 
     def full(X):
         X = np.atleast_2d(X)
@@ -220,7 +232,7 @@ def kinetic_problem(design: Design, fixed: dict[str, float] | None = None,
         names=tuple(KINETIC_PARAMS[i] for i in free),
         lower=lower, upper=upper,
         objective=lambda X: objective(full(X)),
-        violation=lambda X: total_violation(full(X), design, cfg, grid),
+        violation=lambda X: total_violation(full(X), design, cfg, grid, samples=samples, poses=poses),
         x0=x0,
     )
     return KineticSearch(design=design, problem=problem, free=free, base=base)
