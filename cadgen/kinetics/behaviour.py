@@ -54,7 +54,7 @@ import numpy as np
 from ..design import Design
 from .cost import CostConfig, design_lengths
 from .envelop_set import FlexGrid, flex_grid, grid_torques, set_margin, set_onset_n
-from .torques import flexor_path, joint_torques, torques_at
+from .torques import FlexorPath, flexor_path, joint_torques, torques_at
 
 PATH_POSES = 61
 BLOCKED_THETA1 = 9
@@ -89,6 +89,13 @@ def behaviour_poses(cfg: CostConfig) -> BehaviourPoses:
     return BehaviourPoses(path1, np.pi / 2 - path1, env1, env2, g1, g2)
 
 
+def behaviour_pose_angles(bp: BehaviourPoses) -> tuple[np.ndarray, np.ndarray]:
+    """(theta1, theta2) of every pose the conditions check, in the order behaviour_margins reads
+    them: the parallel path, the enveloping poses, the blocked grid."""
+    return (np.concatenate([bp.path_theta1, bp.env_theta1, bp.blocked_theta1]),
+            np.concatenate([bp.path_theta2, bp.env_theta2, bp.blocked_theta2]))
+
+
 def _unit_margin(numerator, t1, t2):
     return numerator / _norm(t1, t2)
 
@@ -115,20 +122,22 @@ class BehaviourMargins:
 
 def behaviour_margins(params, lengths, cfg: CostConfig, open_force_n: float = 0.0,
                       envelop_force_margin: float = 0.0, *, arm_correction=None,
-                      set_grid: FlexGrid | None = None, poses: BehaviourPoses | None = None) -> BehaviourMargins:
+                      set_grid: FlexGrid | None = None, poses: BehaviourPoses | None = None,
+                      flexor: FlexorPath | None = None) -> BehaviourMargins:
     """Margins of the conditions for N designs (see the module docstring). ``envelops`` and
     ``envelops_set`` (on ``set_grid``, the object set's flex paths) are checked at
     (1 - envelop_force_margin) x f_envel, so the finger envelops with that much of the enveloping
     force to spare; ``arm_correction`` evaluates a built finger's flexor arms instead of the
     model's. ``poses``: :func:`behaviour_poses` of ``cfg``, when the caller keeps it (a search
-    evaluates thousands of batches on the same poses)."""
+    evaluates thousands of batches on the same poses); ``flexor``: the designs' flexor path at
+    :func:`behaviour_pose_angles`, when the caller has it."""
     bp = behaviour_poses(cfg) if poses is None else poses
     ps = cfg.poses
-    th1 = np.concatenate([bp.path_theta1, bp.env_theta1, bp.blocked_theta1])
-    th2 = np.concatenate([bp.path_theta2, bp.env_theta2, bp.blocked_theta2])
+    th1, th2 = behaviour_pose_angles(bp)
     # One flexor path for both friction regimes (closing +mu, releasing -mu).
-    flexor = flexor_path(params, lengths, th1, th2, entry=cfg.entry, open_theta=(ps.open_theta1, ps.open_theta2),
-                         length=False)
+    if flexor is None:
+        flexor = flexor_path(params, lengths, th1, th2, entry=cfg.entry,
+                             open_theta=(ps.open_theta1, ps.open_theta2), length=False)
     tq = torques_at(flexor, mu=cfg.mu, arm_correction=arm_correction)
     n_path, n_env = bp.path_theta1.size, bp.env_theta1.size
     path = slice(0, n_path)
@@ -207,12 +216,12 @@ def holding_force(tq, sel) -> np.ndarray:
 def behaviour_violation(params, lengths, cfg: CostConfig, *, min_margin: float,
                         no_snap_through: bool, open_force_n: float = 0.0,
                         envelop_force_margin: float = 0.0, set_grid: FlexGrid | None = None,
-                        poses: BehaviourPoses | None = None) -> np.ndarray:
+                        poses: BehaviourPoses | None = None, flexor: FlexorPath | None = None) -> np.ndarray:
     """How far (N,) designs are from meeting every required condition with ``min_margin``
     (``envelops_set`` too when ``set_grid`` holds the object set's flex paths; ``poses`` as in
-    :func:`behaviour_margins`)."""
+    :func:`behaviour_margins`, and ``flexor``)."""
     m = behaviour_margins(params, lengths, cfg, open_force_n, envelop_force_margin, set_grid=set_grid,
-                          poses=poses)
+                          poses=poses, flexor=flexor)
     v = (np.maximum(min_margin - m.opens, 0.0) + np.maximum(min_margin - m.closes_parallel, 0.0)
          + np.maximum(min_margin - m.releases_parallel, 0.0) + np.maximum(min_margin - m.envelops, 0.0))
     if no_snap_through:

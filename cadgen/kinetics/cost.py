@@ -29,7 +29,7 @@ import numpy as np
 
 from ..design import Design, Model
 from .finger import ENVELOPING, FINGERTIP, PoseSet, pose_set
-from .torques import contact_torque_direction, joint_torques
+from .torques import FlexorPath, contact_torque_direction, flexor_path, torques_at
 
 FINGERTIP_REGIMES = ("closing", "enveloping", "holding", "opening")
 ENVELOPING_REGIMES = ("closing", "holding", "opening")
@@ -101,13 +101,16 @@ class CostConfig:
         return out
 
 
-def cost_terms(params, lengths, cfg: CostConfig, *, arm_correction=None) -> np.ndarray:
+def cost_terms(params, lengths, cfg: CostConfig, *, arm_correction=None, path: FlexorPath | None = None) -> np.ndarray:
     """All terms of Alg. 1 for N designs: array (N, n_terms) in :meth:`CostConfig.term_labels` order
-    (``arm_correction``: a built finger's flexor arms, :class:`~cadgen.kinetics.torques.ArmCorrection`)."""
+    (``arm_correction``: a built finger's flexor arms, :class:`~cadgen.kinetics.torques.ArmCorrection`;
+    ``path``: the designs' :func:`~cadgen.kinetics.torques.flexor_path` at ``cfg``'s poses, when the
+    caller has it)."""
     ps = cfg.poses
-    tq = joint_torques(params, lengths, ps.theta1, ps.theta2, mu=cfg.mu, entry=cfg.entry,
-                       open_theta=(ps.open_theta1, ps.open_theta2), arm_correction=arm_correction,
-                       length=False)
+    if path is None:
+        path = flexor_path(params, lengths, ps.theta1, ps.theta2, entry=cfg.entry,
+                           open_theta=(ps.open_theta1, ps.open_theta2), length=False)
+    tq = torques_at(path, mu=cfg.mu, arm_correction=arm_correction)
     ft = ps.kind == FINGERTIP
     en = ps.kind == ENVELOPING
     lengths = np.asarray(lengths, dtype=float)

@@ -57,6 +57,9 @@ class Problem:
     objective: Objective
     violation: Objective | None = None
     x0: np.ndarray | None = None  # optional starting points, shape (d,) or (k, d)
+    #: optional X -> (objective, violation) in one call, for a problem whose two share work; it
+    #: must give exactly what objective and violation give
+    evaluate: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]] | None = None
 
     def __post_init__(self):
         lo = np.asarray(self.lower, dtype=float)
@@ -130,6 +133,9 @@ class OptimizeResult:
 
 def _objective_and_violation(problem: Problem, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(objective, violation) of the rows X; what each worker of a RowPool computes."""
+    if problem.evaluate is not None:
+        f, v = problem.evaluate(X)
+        return np.asarray(f, dtype=float), np.asarray(v, dtype=float)
     f = np.asarray(problem.objective(X), dtype=float)
     v = np.zeros(len(X)) if problem.violation is None else np.asarray(problem.violation(X), dtype=float)
     return f, v

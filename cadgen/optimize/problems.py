@@ -34,11 +34,12 @@ from .. import limits
 from ..design import KINETIC_PARAMS, Design
 from ..limits import MAX_PRETENSION_RAD
 from ..errors import DesignError
-from ..kinetics.behaviour import BehaviourPoses, behaviour_poses, behaviour_violation, design_set_grid
+from ..kinetics.behaviour import (BehaviourPoses, behaviour_pose_angles, behaviour_poses, behaviour_violation,
+                                  design_set_grid)
 from ..kinetics.envelop_set import FlexGrid
-from ..kinetics.cost import CostConfig, cost, design_lengths
+from ..kinetics.cost import CostConfig, cost, cost_terms, design_lengths
 from ..kinetics.spans import exit_violation, free_spans, joint_samples, post_gap_violation, turns_of
-from ..kinetics.torques import routing_points
+from ..kinetics.torques import flexor_path, routing_points
 from .engine import Problem
 
 MIN_POINT_GAP_MM = 3.0
@@ -192,6 +193,31 @@ def total_violation(params: np.ndarray, design: Design, cfg: CostConfig,
     return v
 
 
+def _shared_flexor_evaluation(design: Design, cfg: CostConfig, full, *, grid, samples, poses):
+    """X -> (S, violation) with one flexor path for Alg. 1's poses and the behaviour conditions'
+    (the two halves of what objective and violation compute apart), value for value the same."""
+    ps = cfg.poses
+    lengths = design_lengths(design)
+    b = design.behaviour
+    n_cost = ps.theta1.size
+    th1, th2 = behaviour_pose_angles(poses)
+    th1, th2 = np.concatenate([ps.theta1, th1]), np.concatenate([ps.theta2, th2])
+
+    def evaluate(X):
+        P = full(X)
+        path = flexor_path(P, lengths, th1, th2, entry=cfg.entry, open_theta=(ps.open_theta1, ps.open_theta2),
+                           length=False)
+        terms = cost_terms(P, lengths, cfg, path=path.columns(slice(0, n_cost)))
+        s = np.sqrt(np.sum(terms * terms, axis=1))
+        v = kinetic_violation(P, design, cfg, samples=samples)
+        v = v + behaviour_violation(P, lengths, cfg, min_margin=b.min_margin, no_snap_through=b.no_snap_through,
+                                    open_force_n=b.open_force_n, envelop_force_margin=b.envelop_force_margin,
+                                    set_grid=grid, poses=poses, flexor=path.columns(slice(n_cost, None)))
+        return s, v
+
+    return evaluate
+
+
 def kinetic_problem(design: Design, fixed: dict[str, float] | None = None,
                     objective=None) -> KineticSearch:
     """The kinetic search over the parameters not in ``fixed`` (name -> value).
@@ -222,9 +248,16 @@ def kinetic_problem(design: Design, fixed: dict[str, float] | None = None,
         out[:, free] = X
         return out
 
+    def violation(X):
+        return total_violation(full(X), design, cfg, grid, samples=samples, poses=poses)
+
+    evaluate = None
     if objective is None:
         def objective(P):
             return cost(P, lengths, cfg)[0]
+
+        if design.behaviour.require:
+            evaluate = _shared_flexor_evaluation(design, cfg, full, grid=grid, samples=samples, poses=poses)
 
     x0 = base[list(free)]
     x0 = x0 if np.all((x0 >= lower) & (x0 <= upper)) else None
@@ -232,7 +265,8 @@ def kinetic_problem(design: Design, fixed: dict[str, float] | None = None,
         names=tuple(KINETIC_PARAMS[i] for i in free),
         lower=lower, upper=upper,
         objective=lambda X: objective(full(X)),
-        violation=lambda X: total_violation(full(X), design, cfg, grid, samples=samples, poses=poses),
+        violation=violation,
         x0=x0,
+        evaluate=evaluate,
     )
     return KineticSearch(design=design, problem=problem, free=free, base=base)
