@@ -43,12 +43,22 @@ def _unit(x, y):
 
 def cndist(tx, ty, ax, ay, bx, by):
     """CNDIST of torque (tx, ty) against the cone spanned by a and b (elementwise)."""
+    return cone_distance(tx, ty, cone(ax, ay, bx, by))
+
+
+def cone(ax, ay, bx, by):
+    """What CNDIST needs of the cone spanned by a and b: its unit bisector m and 1 - a^.m."""
     ax, ay = _unit(ax, ay)
     bx, by = _unit(bx, by)
     mx, my = _unit(ax + bx, ay + by)
+    return mx, my, 1.0 - (ax * mx + ay * my)
+
+
+def cone_distance(tx, ty, c):
+    """CNDIST of torque (tx, ty) against a cone prepared by :func:`cone` (elementwise)."""
+    mx, my, den = c
     tx, ty = _unit(tx, ty)
     num = 1.0 - (tx * mx + ty * my)
-    den = 1.0 - (ax * mx + ay * my)
     return (num / den) ** 2
 
 
@@ -125,9 +135,10 @@ def cost_terms(params, lengths, cfg: CostConfig, *, arm_correction=None, path: F
     cone_a = (np.where(ft, 0.0, -1.0), np.where(ft, -1.0, -1.0))
     cone_b = (np.where(ft, 1.0, 0.8), np.where(ft, -0.5, -1.0))
     closing = None
+    closing_cone = cone(cone_a[0], cone_a[1], cone_b[0], cone_b[1])
     for f in cfg.f_close:
         t1, t2 = tq.moving(f)
-        c = cndist(t1, t2, cone_a[0], cone_a[1], cone_b[0], cone_b[1])
+        c = cone_distance(t1, t2, closing_cone)
         if closing is None:
             closing = c
         elif cfg.window_mode == "worst":
@@ -152,8 +163,9 @@ def cost_terms(params, lengths, cfg: CostConfig, *, arm_correction=None, path: F
     en_idx = np.flatnonzero(en)
     block = out[:, :4 * ftc].reshape(n, ftc, 4)
     block[:, :, 0] = closing[:, ft_idx]
-    block[:, :, 1] = cndist(e1[:, ft_idx], e2[:, ft_idx], 1.0, 0.0, eq1[:, ft_idx], eq2[:, ft_idx])
-    block[:, :, 2] = cndist(f1[:, ft_idx], f2[:, ft_idx], 1.0, 0.0, eq1[:, ft_idx], eq2[:, ft_idx])
+    contact_cone = cone(1.0, 0.0, eq1[:, ft_idx], eq2[:, ft_idx])
+    block[:, :, 1] = cone_distance(e1[:, ft_idx], e2[:, ft_idx], contact_cone)
+    block[:, :, 2] = cone_distance(f1[:, ft_idx], f2[:, ft_idx], contact_cone)
     block[:, :, 3] = opening[:, ft_idx]
     block = out[:, 4 * ftc:].reshape(n, enc, 3)
     block[:, :, 0] = closing[:, en_idx]

@@ -125,8 +125,8 @@ def _direction(wrapped, phi, ux, uy) -> tuple[np.ndarray, np.ndarray]:
     but the sines and cosines (float64 sin and cos are the string's slowest operations,
     evaluated element by element) only where the string wraps."""
     shape = wrapped.shape
-    x = np.array(np.broadcast_to(ux, shape))
-    y = np.array(np.broadcast_to(uy, shape))
+    x = np.array(ux) if np.shape(ux) == shape else np.array(np.broadcast_to(ux, shape))
+    y = np.array(uy) if np.shape(uy) == shape else np.array(np.broadcast_to(uy, shape))
     if wrapped.any():
         np.sin(phi, out=x, where=wrapped)
         np.cos(phi, out=y, where=wrapped)

@@ -73,18 +73,22 @@ def _lengths(lengths, n):
     return arr[:, 0:1], arr[:, 1:2], arr[:, 2:3]
 
 
-def _routing_world(t0x, t0y, t1x, t1y, t2x, t2y, t3x, t3y, L0, L1, L2, th1, th2):
-    """Joint positions and routing points t0..t3 in the palm frame (broadcasting arrays)."""
+def _routing_world(t0x, t0y, t1x, t1y, t2x, t2y, t3x, t3y, L0, L1, L2, th1, th2, *, t0: bool = True,
+                   t3: bool = True):
+    """Joint positions and routing points t0..t3 in the palm frame (broadcasting arrays); without
+    ``t0`` / ``t3`` that point is None (not computed)."""
     j1x = 0.5 * L0
     c1, s1 = np.cos(th1), np.sin(th1)
     j2x, j2y = j1x + L1 * c1, L1 * s1
-    phi2 = th1 + th2
-    c2, s2 = np.cos(phi2), np.sin(phi2)
-    tipx, tipy = j2x + L2 * c2, j2y + L2 * s2
-    p0 = (j1x + t0x + 0.0 * th1, t0y + 0.0 * th1)  # the palm frame at J1 has angle 0
+    p0 = (j1x + t0x + 0.0 * th1, t0y + 0.0 * th1) if t0 else None  # the palm frame at J1 has angle 0
     p1 = (j2x + t1x * c1 - t1y * s1, j2y + t1x * s1 + t1y * c1)
     p2 = (j2x + t2x * c1 - t2y * s1, j2y + t2x * s1 + t2y * c1)
-    p3 = (tipx + t3x * c2 - t3y * s2, tipy + t3x * s2 + t3y * c2)
+    p3 = None
+    if t3:
+        phi2 = th1 + th2
+        c2, s2 = np.cos(phi2), np.sin(phi2)
+        tipx, tipy = j2x + L2 * c2, j2y + L2 * s2
+        p3 = (tipx + t3x * c2 - t3y * s2, tipy + t3x * s2 + t3y * c2)
     return j1x, j2x, j2y, p0, p1, p2, p3
 
 
@@ -205,21 +209,21 @@ def flexor_sides(params, lengths, theta1, theta2, *, entry=(0.0, 1.0), j1: bool 
     (t0x, t0y, t1x, t1y, t2x, t2y, t3x, t3y, *_springs, r1, r2) = _columns(params)
     L0, L1, L2 = _lengths(lengths, t0x.shape[0])
     th1, th2 = _poses(theta1, theta2)
-    j1x, j2x, j2y, (p0x, p0y), (p1x, p1y), (p2x, p2y), (p3x, p3y) = _routing_world(
-        t0x, t0y, t1x, t1y, t2x, t2y, t3x, t3y, L0, L1, L2, th1, th2)
+    j1x, j2x, j2y, p0, (p1x, p1y), (p2x, p2y), p3 = _routing_world(
+        t0x, t0y, t1x, t1y, t2x, t2y, t3x, t3y, L0, L1, L2, th1, th2, t0=j1, t3=j2)
     dx, dy = p2x - p1x, p2y - p1y
     d12 = np.hypot(dx, dy)
     d12_safe = np.where(d12 > 0, d12, 1.0)
     ux, uy = dx / d12_safe, dy / d12_safe
     side1 = side2 = None
     if j1:
-        seg1 = string_past_disc(p0x, p0y, p1x, p1y, j1x, 0.0, r1)
+        seg1 = string_past_disc(p0[0], p0[1], p1x, p1y, j1x, 0.0, r1)
         ex, ey = entry
         norm = np.hypot(ex, ey)
         ex, ey = ex / norm, ey / norm
         side1 = (seg1, turn_angle(ex, ey, seg1.ua_x, seg1.ua_y), turn_angle(seg1.ub_x, seg1.ub_y, ux, uy))
     if j2:
-        seg2 = string_past_disc(p2x, p2y, p3x, p3y, j2x, j2y, r2)
+        seg2 = string_past_disc(p2x, p2y, p3[0], p3[1], j2x, j2y, r2)
         side2 = (seg2, turn_angle(ux, uy, seg2.ua_x, seg2.ua_y))
     return side1, side2, d12
 
