@@ -23,6 +23,11 @@ import tempfile
 import time
 from pathlib import Path
 
+from cadgen.design import load_design
+from cadgen.dimensions.objectset import design_object_set
+from cadgen.pipeline import StageContext, stage_evals
+from cadgen.stages import DimensionsStage, KineticsStage, SnapStage
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -41,12 +46,6 @@ def seeds(text: str) -> list[int]:
 
 
 def run_seed(template: Path, seed: int, budget_s: float) -> dict:
-    # Imported here so that --workers (CADGEN_WORKERS) is set before cadgen reads it.
-    from cadgen.design import load_design
-    from cadgen.dimensions.objectset import design_object_set
-    from cadgen.pipeline import StageContext, stage_evals
-    from cadgen.stages import DimensionsStage, KineticsStage, SnapStage
-
     design = load_design(template)
     with tempfile.TemporaryDirectory(prefix="search_stages") as tmp:
         ctx = StageContext(out=Path(tmp), previous=None, seed=seed, evals=stage_evals(budget_s),
@@ -79,7 +78,7 @@ def main() -> None:
     ap.add_argument("--budget-s", type=float, default=20.0)
     args = ap.parse_args()
     if args.workers is not None:
-        os.environ["CADGEN_WORKERS"] = str(args.workers)
+        os.environ["CADGEN_WORKERS"] = str(args.workers)  # read when each search starts
     load = os.getloadavg()
     runs = [run_seed(Path(args.template), s, args.budget_s) for s in seeds(args.seeds)]
     total = {st: {k: round(sum(r[st][k] for r in runs), 3) for k in ("wall_s", "cpu_s")} for st in ("kinetics", "snap")}
