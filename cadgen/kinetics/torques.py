@@ -41,7 +41,7 @@ class Torques:
     free2: np.ndarray
     passive1: np.ndarray  # joint springs + extensor (the whole torque at f = 0)
     passive2: np.ndarray
-    flexor_length: np.ndarray  # mm, t0 to t3 along the path
+    flexor_length: np.ndarray | None  # mm, t0 to t3 along the path (None: not asked for)
     extensor_force: np.ndarray  # N
     wrapped1: np.ndarray  # bool: flexor on mandrel 1
     wrapped2: np.ndarray
@@ -73,18 +73,22 @@ def _lengths(lengths, n):
     return arr[:, 0:1], arr[:, 1:2], arr[:, 2:3]
 
 
-def _routing_world(t0x, t0y, t1x, t1y, t2x, t2y, t3x, t3y, L0, L1, L2, th1, th2):
-    """Joint positions and routing points t0..t3 in the palm frame (broadcasting arrays)."""
+def _routing_world(t0x, t0y, t1x, t1y, t2x, t2y, t3x, t3y, L0, L1, L2, th1, th2, *, t0: bool = True,
+                   t3: bool = True):
+    """Joint positions and routing points t0..t3 in the palm frame (broadcasting arrays); without
+    ``t0`` / ``t3`` that point is None (not computed)."""
     j1x = 0.5 * L0
     c1, s1 = np.cos(th1), np.sin(th1)
     j2x, j2y = j1x + L1 * c1, L1 * s1
-    phi2 = th1 + th2
-    c2, s2 = np.cos(phi2), np.sin(phi2)
-    tipx, tipy = j2x + L2 * c2, j2y + L2 * s2
-    p0 = (j1x + t0x + 0.0 * th1, t0y + 0.0 * th1)  # the palm frame at J1 has angle 0
+    p0 = (j1x + t0x + 0.0 * th1, t0y + 0.0 * th1) if t0 else None  # the palm frame at J1 has angle 0
     p1 = (j2x + t1x * c1 - t1y * s1, j2y + t1x * s1 + t1y * c1)
     p2 = (j2x + t2x * c1 - t2y * s1, j2y + t2x * s1 + t2y * c1)
-    p3 = (tipx + t3x * c2 - t3y * s2, tipy + t3x * s2 + t3y * c2)
+    p3 = None
+    if t3:
+        phi2 = th1 + th2
+        c2, s2 = np.cos(phi2), np.sin(phi2)
+        tipx, tipy = j2x + L2 * c2, j2y + L2 * s2
+        p3 = (tipx + t3x * c2 - t3y * s2, tipy + t3x * s2 + t3y * c2)
     return j1x, j2x, j2y, p0, p1, p2, p3
 
 
@@ -135,30 +139,57 @@ class FlexorPath:
     angle2: np.ndarray  # direction change between J1 and J2: turns at t1 and t2 + wrap 2
     passive1: np.ndarray
     passive2: np.ndarray
-    flexor_length: np.ndarray
+    flexor_length: np.ndarray | None  # None: not asked for
     extensor_force: np.ndarray
     wrapped1: np.ndarray
     wrapped2: np.ndarray
 
     def columns(self, sel: slice) -> "FlexorPath":
         """The same path at the poses ``sel`` only."""
-        return FlexorPath(*(getattr(self, f.name)[..., sel] for f in fields(self)))
+        return FlexorPath(*(None if (v := getattr(self, f.name)) is None else v[..., sel] for f in fields(self)))
 
 
-def flexor_path(params, lengths, theta1, theta2, *, entry=(0.0, 1.0), open_theta=(0.0, 0.0)) -> FlexorPath:
-    """The friction-independent part of :func:`joint_torques` for N designs at P poses."""
+def flexor_path(params, lengths, theta1, theta2, *, entry=(0.0, 1.0), open_theta=(0.0, 0.0),
+                length: bool = True) -> FlexorPath:
+    """The friction-independent part of :func:`joint_torques` for N designs at P poses; without
+    ``length`` the flexor's length is left out (None), which the torques do not need."""
     th1, th2 = _poses(theta1, theta2)
-    j1, j2, d12 = flexor_sides(params, lengths, th1, th2, entry=entry)
-    seg1, turn0, turn1 = j1
-    seg2, turn2 = j2
     k1, pre1, k2, pre2, kl, dl, r1, r2 = _columns(params)[8:]
     passive1, passive2, f_ext = passive_torques((k1, pre1, k2, pre2, kl, dl, r1, r2), th1, th2, open_theta)
+    at = _distinct_theta1(th1, th2)
+    if at is None:
+        j1, j2, d12 = flexor_sides(params, lengths, th1, th2, entry=entry)
+        seg1, turn0, turn1 = j1
+        seg2, turn2 = j2
+        return FlexorPath(
+            theta1=th1, theta2=th2, arm1=seg1.arm, arm2=seg2.arm,
+            angle1=turn0 + seg1.wrap, angle2=turn1 + turn2 + seg2.wrap,
+            passive1=passive1, passive2=passive2,
+            flexor_length=seg1.length + d12 + seg2.length if length else None, extensor_force=f_ext,
+            wrapped1=seg1.wrapped, wrapped2=seg2.wrapped)
+    # The J1 side (t0, mandrel 1, t1 and the t1-t2 span) depends on theta1 alone: computed once
+    # per distinct theta1 and spread over the poses, value for value what every pose would give.
+    distinct, back = at
+    (seg1, turn0, turn1), _, d12 = flexor_sides(params, lengths, distinct, np.zeros_like(distinct),
+                                                entry=entry, j2=False)
+    _, (seg2, turn2), _ = flexor_sides(params, lengths, th1, th2, entry=entry, j1=False)
     return FlexorPath(
-        theta1=th1, theta2=th2, arm1=seg1.arm, arm2=seg2.arm,
-        angle1=turn0 + seg1.wrap, angle2=turn1 + turn2 + seg2.wrap,
+        theta1=th1, theta2=th2, arm1=seg1.arm[:, back], arm2=seg2.arm,
+        angle1=(turn0 + seg1.wrap)[:, back], angle2=turn1[:, back] + turn2 + seg2.wrap,
         passive1=passive1, passive2=passive2,
-        flexor_length=seg1.length + d12 + seg2.length, extensor_force=f_ext,
-        wrapped1=seg1.wrapped, wrapped2=seg2.wrapped)
+        flexor_length=(seg1.length + d12)[:, back] + seg2.length if length else None, extensor_force=f_ext,
+        wrapped1=seg1.wrapped[:, back], wrapped2=seg2.wrapped)
+
+
+def _distinct_theta1(th1, th2):
+    """(distinct theta1 (P',), index (P,) back to the poses) when one row of poses, shared by
+    every design, repeats some theta1 (compared bit for bit); else None."""
+    if th1.shape[0] != 1 or th1.shape != th2.shape:
+        return None
+    bits, first, back = np.unique(th1[0].view(np.int64), return_index=True, return_inverse=True)
+    if bits.size == th1.shape[1]:
+        return None
+    return th1[0, first], back
 
 
 def _poses(theta1, theta2):
@@ -178,21 +209,21 @@ def flexor_sides(params, lengths, theta1, theta2, *, entry=(0.0, 1.0), j1: bool 
     (t0x, t0y, t1x, t1y, t2x, t2y, t3x, t3y, *_springs, r1, r2) = _columns(params)
     L0, L1, L2 = _lengths(lengths, t0x.shape[0])
     th1, th2 = _poses(theta1, theta2)
-    j1x, j2x, j2y, (p0x, p0y), (p1x, p1y), (p2x, p2y), (p3x, p3y) = _routing_world(
-        t0x, t0y, t1x, t1y, t2x, t2y, t3x, t3y, L0, L1, L2, th1, th2)
+    j1x, j2x, j2y, p0, (p1x, p1y), (p2x, p2y), p3 = _routing_world(
+        t0x, t0y, t1x, t1y, t2x, t2y, t3x, t3y, L0, L1, L2, th1, th2, t0=j1, t3=j2)
     dx, dy = p2x - p1x, p2y - p1y
     d12 = np.hypot(dx, dy)
     d12_safe = np.where(d12 > 0, d12, 1.0)
     ux, uy = dx / d12_safe, dy / d12_safe
     side1 = side2 = None
     if j1:
-        seg1 = string_past_disc(p0x, p0y, p1x, p1y, j1x, 0.0, r1)
+        seg1 = string_past_disc(p0[0], p0[1], p1x, p1y, j1x, 0.0, r1)
         ex, ey = entry
         norm = np.hypot(ex, ey)
         ex, ey = ex / norm, ey / norm
         side1 = (seg1, turn_angle(ex, ey, seg1.ua_x, seg1.ua_y), turn_angle(seg1.ub_x, seg1.ub_y, ux, uy))
     if j2:
-        seg2 = string_past_disc(p2x, p2y, p3x, p3y, j2x, j2y, r2)
+        seg2 = string_past_disc(p2x, p2y, p3[0], p3[1], j2x, j2y, r2)
         side2 = (seg2, turn_angle(ux, uy, seg2.ua_x, seg2.ua_y))
     return side1, side2, d12
 
@@ -227,10 +258,13 @@ def torques_at(path: FlexorPath, *, mu: float, arm_correction: ArmCorrection | N
 
 
 def joint_torques(params, lengths, theta1, theta2, *, mu: float, entry=(0.0, 1.0),
-                  open_theta=(0.0, 0.0), arm_correction: ArmCorrection | None = None) -> Torques:
+                  open_theta=(0.0, 0.0), arm_correction: ArmCorrection | None = None,
+                  length: bool = True) -> Torques:
     """Evaluate the torque components for N designs at P poses (see the module docstring).
-    ``arm_correction`` replaces the model's flexor arms by a built finger's."""
-    return torques_at(flexor_path(params, lengths, theta1, theta2, entry=entry, open_theta=open_theta),
+    ``arm_correction`` replaces the model's flexor arms by a built finger's; without ``length``
+    ``flexor_length`` is None."""
+    return torques_at(flexor_path(params, lengths, theta1, theta2, entry=entry, open_theta=open_theta,
+                                  length=length),
                       mu=mu, arm_correction=arm_correction)
 
 
