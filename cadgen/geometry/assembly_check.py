@@ -43,7 +43,8 @@ from .layout import PALM_BASE_DEPTH_MM
 from .parts import (CONSTRAINT_ANCHOR_DEPTH_MM, M3_HEAD_D_MM, M3_HEAD_H_MM, M3_NUT_AF_MM, M3_NUT_T_MM, M3_TAP_MM, MOUNT_HOLE_DEPTH_MM,
                     PAD_RECESS_MM, Hardware, _distal_flexor, _proximal_flexor, geometry, joint_legs,
                     mandrel_sweep_solid, pad_intervals, palm_aux_layout)
-from .validate import contains, ring_points
+from .inside import contains
+from .validate import ring_points
 
 #: Largest volume a swept insertion path may share with the printed parts (mm^3): tessellation
 #: noise only, a real obstruction of a bought part is orders of magnitude larger.

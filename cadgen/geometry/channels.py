@@ -27,7 +27,8 @@ from .parts import (EXTENSOR_BEND_MM, M3_CLEAR_MM, M3_HEAD_D_MM, M3_HEAD_H_MM, M
                     flexor_exits, palm_flexor_run)
 from .exits import line_of, post_shift
 from .constraint_cams import ANCHOR_TAP_R_MM, PLATE_TAP_DEPTH_MM, PLATE_TAP_R_MM, cam_plate_layout, constraint_layout
-from .validate import contains, ring_points
+from .inside import contains
+from .validate import ring_points
 
 #: Spacing of the centre-line samples along a bore (mm).
 SAMPLE_STEP_MM = 1.0

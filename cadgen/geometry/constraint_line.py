@@ -22,7 +22,8 @@ from ..design import Design
 from ..errors import StageError
 from .constraint_cams import ConstraintLayout, constraint_layout
 from .constraint_path import SAMPLES_PER_DEG
-from .validate import contains, ring_points
+from .inside import contains
+from .validate import ring_points
 
 #: Spacing of the samples along the line (mm) and along its arcs (rad).
 STEP_MM = 0.5

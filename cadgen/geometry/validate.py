@@ -20,6 +20,7 @@ from ..design import Design
 from ..errors import StageError
 from ..kinetics.travel import open_pose
 from .assembly import joint_hardware, mandrel_frames
+from .inside import contains
 from .layout import joint_ranges
 from .joint import pocket_top
 from .mandrel import key_extent, mandrel_layout
@@ -46,41 +47,6 @@ def check_solid(name: str, solid: Manifold) -> trimesh.Trimesh:
     if not mesh.is_volume:
         raise StageError("build", f"{name}: mesh is not a closed, consistently wound volume")
     return mesh
-
-
-def contains(mesh: trimesh.Trimesh, points) -> np.ndarray:
-    """Point-in-solid by ray parity (Moller-Trumbore, vectorised): a point is inside when a ray
-    from it crosses the closed surface an odd number of times. The ray direction is skewed so it
-    does not graze the axis-aligned edges of the parts."""
-    tri = np.asarray(mesh.triangles, dtype=float)
-    v0, e1, e2 = tri[:, 0], tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
-    d = np.array([0.5773, 0.5917, 0.5628])
-    d /= np.linalg.norm(d)
-    pvec = np.cross(d, e2)
-    det = np.einsum("ij,ij->i", e1, pvec)
-    ok = np.abs(det) > 1e-12
-    inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
-    # Only triangles whose shadow along d overlaps a chunk's points can be hit: project onto two
-    # axes normal to d and keep the triangles whose projected bounding box meets the chunk's.
-    a = np.cross(d, [1.0, 0.0, 0.0])
-    a /= np.linalg.norm(a)
-    b = np.cross(d, a)
-    proj = np.stack([tri @ a, tri @ b], axis=-1)  # (F, 3 vertices, 2)
-    lo, hi = proj.min(axis=1), proj.max(axis=1)
-    pts = np.atleast_2d(np.asarray(points, dtype=float))
-    out = np.zeros(len(pts), dtype=bool)
-    for k in range(0, len(pts), 32):  # chunks of neighbouring points (callers pass them in order)
-        chunk = pts[k:k + 32]
-        c = np.stack([chunk @ a, chunk @ b], axis=-1)
-        sel = ok & np.all(hi >= c.min(axis=0) - 1e-9, axis=1) & np.all(lo <= c.max(axis=0) + 1e-9, axis=1)
-        tvec = chunk[:, None, :] - v0[None, sel, :]  # (m, F', 3)
-        u = np.einsum("mfj,fj->mf", tvec, pvec[sel]) * inv[sel]
-        qvec = np.cross(tvec, e1[None, sel, :])
-        v = (qvec @ d) * inv[sel]
-        t = np.einsum("fj,mfj->mf", e2[sel], qvec) * inv[sel]
-        hit = (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 0)
-        out[k:k + 32] = np.count_nonzero(hit, axis=1) % 2 == 1
-    return out
 
 
 def routing_points(design: Design) -> dict[str, tuple[str, np.ndarray, np.ndarray]]:
