@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from . import atomic
+from . import atomic, memory
 
 
 def pyplot():
@@ -40,4 +40,5 @@ def save_png(fig, path: str | Path, *, dpi: float | None = None) -> Path:
             fig.savefig(tmp, format="png", metadata={"Software": None}, **extra)
     finally:
         plt.close(fig)
+        memory.release()  # a drawing worker draws one picture after another: keep it small
     return Path(path)

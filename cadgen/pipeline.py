@@ -2,7 +2,9 @@
 
 Stages, in order: dimensions -> kinetics -> snap -> simulate -> build -> verify -> bom -> report.
 A stage marked ``background`` (simulate: only the report reads it) runs on a worker beside the
-stages after it and is recorded when the first stage that ``reads`` it starts. Each stage's result is stored in ``DIR/cache/<stage>.json`` with the key (hash) of its inputs: the
+stages after it and is recorded when the first stage that ``reads`` it starts. Pictures a stage
+leaves to be drawn in the background (``ctx.drawing``) are waited for before a stage that reads
+everything (the report) or is marked ``after_drawing`` (verify: its renderer is large). Each stage's result is stored in ``DIR/cache/<stage>.json`` with the key (hash) of its inputs: the
 upstream design, the seed, its evaluation budget and the hash of cadgen's own source code. A
 re-run whose key matches reuses the stage (and its files) from the previous output and says so.
 
@@ -31,7 +33,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
-from . import atomic, figures, outdir, stages
+from . import atomic, figures, memory, outdir, stages
 from .catalog.prices import PriceList, load_prices
 from .design import Design, load_design
 from .dimensions.objectset import design_object_set
@@ -217,11 +219,13 @@ def run_pipeline(template: str | Path, out_dir: str | Path, *, budget_s: float =
         upstream = _key("template", design.to_toml(), stages.object_set_digest(object_set))
         for i, st in enumerate(stages.STAGES, start=1):
             stage = st.name
-            # A stage that reads a background stage's result waits for it first.
+            # A stage that reads a background stage's result waits for it first; one that reads
+            # everything, or needs the memory, waits for the pictures being drawn.
             for name in [n for n in pending if n in getattr(st, "reads", STAGES)]:
                 finish(name)
-            if not hasattr(st, "reads"):
+            if not hasattr(st, "reads") or getattr(st, "after_drawing", False):
                 join_drawing()
+            memory.release()  # what the stages before left behind, before this one's workers fork
             if reporter is not None:
                 reporter.start(i, len(STAGES), stage)
             t0 = time.perf_counter()

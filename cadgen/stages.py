@@ -31,7 +31,7 @@ from .dimensions.plot import plot_coverage
 from .dimensions.problem import apply_dimensions, dimension_problem
 from .dimensions.shapes import profile_below_mm
 from .errors import CadgenError
-from .geometry.export import gate, render_jobs, write_build_files
+from .geometry.export import Gate, render_jobs, write_build_files, write_printables
 from .geometry.sizes import measured_sizes
 from .kinetics.behaviour import behaviour_report
 from .kinetics.cost import closing_force_window, evaluate_design
@@ -273,8 +273,11 @@ class SimulateStage(_NothingToRestore):
     def start(self, ctx) -> Background:
         design = ctx.designs["snap"]
         (ctx.out / "img").mkdir(exist_ok=True)
-        # The runs are independent; each writes its own plots.
-        return Background([partial(_simulate_one, design, ctx.out / "img", obj) for obj in (None, *SIM_OBJECTS)])
+        # The runs are independent; each writes its own plots. The closings on the set's objects
+        # run there too (last): this process has the build to do meanwhile.
+        coverage = ctx.results["dimensions"].objects["result"]
+        return Background([*(partial(_simulate_one, design, ctx.out / "img", obj) for obj in (None, *SIM_OBJECTS)),
+                           partial(_set_simulations, design, ctx.object_set, coverage)])
 
     def run(self, ctx) -> tuple[SimulateResult, list[str]]:
         with self.start(ctx) as runs:
@@ -282,14 +285,13 @@ class SimulateStage(_NothingToRestore):
 
     def finish(self, ctx, runs: Background) -> tuple[SimulateResult, list[str]]:
         design = ctx.designs["snap"]
-        sims = runs.results()
+        *sims, set_checks = runs.results()
         checks = checks_from(design, sims[0], sims[1], SIM_OBJECTS[0])
         files, runs = [], {}
         for obj, sim in zip((None, *SIM_OBJECTS), sims):
             label = "free" if obj is None else obj.replace(":", "")
             files += [f"img/closing-{label}-angles.png", f"img/closing-{label}-frames.png"]
             runs[label] = {k: v for k, v in sim.to_json().items() if k != "steps"}
-        set_checks = _set_simulations(design, ctx.object_set, ctx.results["dimensions"].objects["result"])
         return SimulateResult(checks=checks.to_json(), runs=runs, set_checks=set_checks), files
 
     def summary(self, r: SimulateResult) -> str:
@@ -347,13 +349,15 @@ class BuildStage(_NothingToRestore):
         assembly = ctx.assembly = assemble(design)
         unbuildable = require_buildable(design, assembly.chosen, allow_unbuildable=ctx.allow_unbuildable)
         limits = _check_built_limits(design, assembly)
-        # The pictures need no gate: drawn on a worker while the gate's checks run on the others.
+        # The pictures need no gate: drawn on a worker while the gate's checks and the printable
+        # files (which need no gate result either) are done on the others. The pipeline waits for
+        # the pictures before the report (ctx.drawing), so the stages after this one go on.
         renders = render_jobs(design, assembly, ctx.out)
-        with Background(list(renders.values())) as drawing:
-            checked = gate(design, assembly)
-            drawing.results()
-        summary = write_build_files(design, assembly, ctx.out, checked, renders=list(renders),
-                                    unbuildable=unbuildable)
+        ctx.drawing.append(Background(list(renders.values())))
+        checks = Gate(design, assembly)
+        printables, *outcomes = run_jobs([partial(write_printables, design, assembly, ctx.out), *checks.jobs])
+        summary = write_build_files(design, assembly, ctx.out, checks.summary(outcomes), renders=list(renders),
+                                    unbuildable=unbuildable, printables=printables)
         # The same parts for simulators: gripper.xml, gripper.urdf and meshes/.
         _sim, sim_files = write_sim_files(design, ctx.out, assembly=assembly)
         files = sorted([*summary["files"], "build.json", *sim_files])
@@ -371,9 +375,11 @@ class VerifyStage(_NothingToRestore):
     """MuJoCo loads the build's gripper.xml and runs slow force ramps beside the quasi-static model."""
 
     name, result_type = "verify", VerifyStageResult
-    # Not the simulation's result, but its worker must be done: verify's renderer holds ~270 MB,
-    # and all of them at once would take the pipeline over 500 MB.
+    # Not the simulation's result, but its worker must be done, and so must the build's pictures
+    # (after_drawing): verify's renderer holds ~270 MB, and all of them at once would take the
+    # pipeline over 500 MB.
     reads = ("snap", "build", "simulate")
+    after_drawing = True
 
     def run(self, ctx) -> tuple[VerifyStageResult, list[str]]:
         data, files = verify_stage(ctx.designs["snap"], ctx.out, log=lambda _line: None)

@@ -50,35 +50,47 @@ _STL_HEADER = b"cadgen binary STL, units mm".ljust(80, b" ")
 _ZIP_DATE = (2000, 1, 1, 0, 0, 0)
 
 
-def gate(design: Design, assembly: Assembly, *, workers: int | None = None) -> dict:
+class Gate:
     """The validity gate: solid checks, walls and interference; a summary of what was measured.
 
-    The checks after the solids' own are independent: they run on ``workers`` processes
-    (:func:`cadgen.parallel.run_jobs`), and the first failing one in the order below is the error
-    raised, as if they had run one after the other."""
-    check_palm_flexor_layout(design, assembly.hardware)
-    solids = {p.name: p.solid for p in assembly.printed}
-    meshes = {name: check_solid(name, s) for name, s in solids.items()}
-    hw = assembly.hardware
-    bodies = bodies_with_mandrels(design, assembly)
-    # Independent checks on the workers; the first failing one in this order is the error raised.
-    outcomes = run_jobs([partial(_outcome, check_exit_posts, design, hw, meshes),
-                         partial(_outcome, check_joint_walls, design, hw, meshes),
-                         partial(_outcome, check_channel_walls, design, hw, meshes),
-                         partial(_outcome, check_mandrels_seated, design, solids),
-                         partial(_outcome, check_mandrel_keys, design, hw),
-                         partial(_outcome, check_interference, design, hw, bodies),
-                         partial(_outcome, _as_built_checked, design, assembly),
-                         partial(_outcome, _constraint_checked, design, hw, meshes),
-                         partial(_outcome, assembly_check, design, assembly, solids, meshes)], workers)
-    for outcome in outcomes:
-        if isinstance(outcome, CadgenError):
-            raise outcome
-    *_walls, fitted, keys, worst, tendon, constraint, checked = outcomes
-    return {"constraint": constraint, "parts": {n: {"volume_mm3": round(s.volume(), 3), "triangles": len(meshes[n].faces)}
-                                                for n, s in solids.items()},
-            "max_neighbour_overlap_mm3": round(worst, 6), "mandrels_in_pockets_overlap_mm3": fitted,
-            "mandrel_key_walls_mm": keys, "tendon": tendon, "assembly_check": checked}
+    Building it runs the solids' own checks; the checks after them are independent jobs
+    (:attr:`jobs`, for :func:`cadgen.parallel.run_jobs`, each returning its result or the
+    user-facing error it raised), and :meth:`summary` of their outcomes raises the first failing
+    one in job order, as if they had run one after the other."""
+
+    def __init__(self, design: Design, assembly: Assembly):
+        check_palm_flexor_layout(design, assembly.hardware)
+        self.solids = {p.name: p.solid for p in assembly.printed}
+        self.meshes = meshes = {name: check_solid(name, s) for name, s in self.solids.items()}
+        hw = assembly.hardware
+        bodies = bodies_with_mandrels(design, assembly)
+        self.jobs = [partial(_outcome, check_exit_posts, design, hw, meshes),
+                     partial(_outcome, check_joint_walls, design, hw, meshes),
+                     partial(_outcome, check_channel_walls, design, hw, meshes),
+                     partial(_outcome, check_mandrels_seated, design, self.solids),
+                     partial(_outcome, check_mandrel_keys, design, hw),
+                     partial(_outcome, check_interference, design, hw, bodies),
+                     partial(_outcome, _as_built_checked, design, assembly),
+                     partial(_outcome, _constraint_checked, design, hw, meshes),
+                     partial(_outcome, assembly_check, design, assembly, self.solids, meshes)]
+
+    def summary(self, outcomes: list) -> dict:
+        """What the checks measured (``outcomes``: the jobs' results, in job order)."""
+        for outcome in outcomes:
+            if isinstance(outcome, CadgenError):
+                raise outcome
+        *_walls, fitted, keys, worst, tendon, constraint, checked = outcomes
+        return {"constraint": constraint,
+                "parts": {n: {"volume_mm3": round(s.volume(), 3), "triangles": len(self.meshes[n].faces)}
+                          for n, s in self.solids.items()},
+                "max_neighbour_overlap_mm3": round(worst, 6), "mandrels_in_pockets_overlap_mm3": fitted,
+                "mandrel_key_walls_mm": keys, "tendon": tendon, "assembly_check": checked}
+
+
+def gate(design: Design, assembly: Assembly, *, workers: int | None = None) -> dict:
+    """The validity gate (:class:`Gate`), its checks on ``workers`` processes; the summary."""
+    checks = Gate(design, assembly)
+    return checks.summary(run_jobs(checks.jobs, workers))
 
 
 def _outcome(check, *args):
@@ -140,13 +152,26 @@ def lay_flat(solid: Manifold) -> Manifold:
     return clean(oriented(solid, choose(solid)))
 
 
+def _before(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Row-wise: does point p come before point q in (x, y, z) order (as tuples compare)?"""
+    return (p[:, 0] < q[:, 0]) | ((p[:, 0] == q[:, 0]) & ((p[:, 1] < q[:, 1]) | ((p[:, 1] == q[:, 1]) & (p[:, 2] < q[:, 2]))))
+
+
+def _smallest_vertex(tris: np.ndarray) -> np.ndarray:
+    """Per triangle (F, 3, 3), the index of its smallest vertex in (x, y, z) order, the first of
+    equal ones (``min(range(3), key=lambda i: tuple(t[i]))``, for all triangles at once)."""
+    best = np.where(_before(tris[:, 1], tris[:, 0]), 1, 0)
+    smallest = tris[np.arange(len(tris)), best]
+    return np.where(_before(tris[:, 2], smallest), 2, best)
+
+
 def stl_bytes(meshes) -> bytes:
     """Canonical binary STL of one or more (vertices, faces): float32 coordinates, every
     triangle started at its smallest vertex (winding kept), triangles sorted; so identical
     geometry gives identical bytes whatever order the mesher emitted."""
     tris = np.concatenate([np.asarray(v, float)[np.asarray(fc)] for v, fc in meshes]).astype(np.float32)
     keys = tris.reshape(len(tris), 3, 3)
-    first = np.array([min(range(3), key=lambda i: tuple(t[i])) for t in keys])
+    first = _smallest_vertex(keys)
     order = (np.arange(3)[None, :] + first[:, None]) % 3
     tris = np.take_along_axis(keys, order[:, :, None], axis=1)
     flat = tris.reshape(len(tris), 9)
@@ -289,15 +314,13 @@ def _render_placed(design: Design, assembly: Assembly, pose, title: str, path: P
     render_assembly(placed(design, assembly, *pose, with_drive=True), title, path)
 
 
-def write_build_files(design: Design, assembly: Assembly, folder: Path, summary: dict, *,
-                      renders: bool | list[str] = True, unbuildable: list[str] | tuple[str, ...] = (),
-                      slice_parts: bool = False) -> dict:
-    """Write the build files of a gated ``assembly`` (``summary`` from :func:`gate`) into the
-    fresh folder ``folder``; return build.json's content. Every part is laid in its print
-    orientation (:mod:`cadgen.geometry.orient`) and cleaned for float32; every printable file is
-    read back and checked as written (:mod:`cadgen.geometry.filecheck`). ``renders``: True to
-    draw the PNGs (:func:`render_jobs`), False for none, or the files of renders already drawn."""
-    summary = {**summary, "unbuildable": list(unbuildable)}
+def write_printables(design: Design, assembly: Assembly, folder: Path) -> dict:
+    """The printable and viewable files of ``assembly`` in the fresh folder ``folder``: every part
+    laid in its print orientation (:mod:`cadgen.geometry.orient`) and cleaned for float32 as
+    stl/<part>.stl (and the tuning kit's mandrels), plate.3mf, assembly.stl and the two GLBs;
+    every printable file read back and checked as written (:mod:`cadgen.geometry.filecheck`).
+    Returns build.json's ``files``, ``files_checked`` and ``orientation``. Needs no gate result:
+    the build runs it beside the gate's checks."""
     tmp = Path(folder)
     (tmp / "stl").mkdir()
     orientation = {p.name: choose(p.solid) for p in assembly.printed}
@@ -324,17 +347,32 @@ def write_build_files(design: Design, assembly: Assembly, folder: Path, summary:
     for label, pose in (("open", th_open), ("closed", th_closed)):
         atomic.write_bytes(tmp / f"assembly_{label}.glb", assembly_glb(placed(design, assembly, *pose, with_drive=True)))
         files.append(f"assembly_{label}.glb")
+    solids = {p.name: p.solid for p in assembly.printed}
+    print_info = {n: {**o.to_json(), "stl": f"stl/{n}.stl",
+                      "translation_mm": [round(float(v), 9) for v in placement(solids[n], o)]}
+                  for n, o in orientation.items()}
+    return {"files": files, "files_checked": checked, "orientation": print_info}
+
+
+def write_build_files(design: Design, assembly: Assembly, folder: Path, summary: dict, *,
+                      renders: bool | list[str] = True, unbuildable: list[str] | tuple[str, ...] = (),
+                      slice_parts: bool = False, printables: dict | None = None) -> dict:
+    """Write the build files of a gated ``assembly`` (``summary`` from :func:`gate`) into the
+    fresh folder ``folder``; return build.json's content. ``printables``: what
+    :func:`write_printables` returned when it already ran (else it runs here). ``renders``: True
+    to draw the PNGs (:func:`render_jobs`), False for none, or the files of renders already drawn."""
+    summary = {**summary, "unbuildable": list(unbuildable)}
+    tmp = Path(folder)
+    printed = printables if printables is not None else write_printables(design, assembly, tmp)
+    files = list(printed["files"])
     if renders is True:
         jobs = render_jobs(design, assembly, tmp)
         run_jobs(list(jobs.values()))
         renders = list(jobs)
     files += list(renders or [])
-    solids = {p.name: p.solid for p in assembly.printed}
-    print_info = {n: {**o.to_json(), "stl": f"stl/{n}.stl",
-                      "translation_mm": [round(float(v), 9) for v in placement(solids[n], o)]}
-                  for n, o in orientation.items()}
+    print_info = printed["orientation"]
     sliced = slice_build(tmp, print_info) if slice_parts else None
-    summary = {"design": design.name, **summary, "files": files, "files_checked": checked,
+    summary = {"design": design.name, **summary, "files": files, "files_checked": printed["files_checked"],
                "orientation": print_info, **({"slicing": sliced} if sliced is not None else {}),
                "mandrel_kit": [e.to_json() for e in assembly.kit],
                "vitamins": [[v.kind, v.part_id, v.quantity, v.length_mm, v.note] for v in assembly.vitamins]}

@@ -17,6 +17,7 @@ from typing import Callable
 import mujoco
 import numpy as np
 
+from .. import memory
 from ..design import Design
 from ..geometry.assembly import closed_pose, open_pose, placed
 from ..parts import assemble
@@ -68,6 +69,7 @@ def _render(model: mujoco.MjModel, data: mujoco.MjData, path: Path, *, lookat, d
     with mujoco.Renderer(model, HEIGHT_PX, WIDTH_PX) as r:
         r.update_scene(data, camera=cam)
         _save_png(r.render(), path)
+    memory.release()  # the GL context's buffers (~40 MB) before the next picture's
 
 
 def _pose(model: mujoco.MjModel, data: mujoco.MjData, theta) -> None:
