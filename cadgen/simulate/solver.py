@@ -23,6 +23,7 @@ simply a long flow to a distant equilibrium; the caller sees it as a jump of the
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from itertools import combinations
 from typing import Callable
@@ -68,17 +69,32 @@ ConstraintFn = Callable[[np.ndarray], list[Constraint]]
 
 def solve_lcp(W: np.ndarray, q: np.ndarray, max_active: int) -> np.ndarray | None:
     """Solve w = W lam + q >= 0, lam >= 0, w.lam = 0 by enumerating active sets of size <=
-    ``max_active`` (smallest sets first). Returns lam or None if no active set works."""
+    ``max_active`` (smallest sets first, in combination order). Returns lam or None if no active
+    set works.
+
+    The sets of one size are screened together (their determinants and solutions in one batch;
+    the first that passes in order is the answer), with the very operations of one set at a time:
+    numpy's det of one element goes through exp(log |w|), which math reproduces, and its solve
+    of one equation is a division."""
     m = q.size
     if np.all(q >= -GAP_TOL):
         return np.zeros(m)
     for size in range(1, min(max_active, m) + 1):
-        for subset in combinations(range(m), size):
-            idx = list(subset)
-            Wss = W[np.ix_(idx, idx)]
-            if abs(np.linalg.det(Wss)) < 1e-14 * max(1.0, np.abs(Wss).max()) ** size:
-                continue
-            lam_s = np.linalg.solve(Wss, -q[idx])
+        subsets = np.array(list(combinations(range(m), size)))
+        Wss = W[subsets[:, :, None], subsets[:, None, :]]
+        if size == 1:
+            det = np.array([math.exp(math.log(abs(w))) if w != 0.0 else 0.0 for w in Wss[:, 0, 0].tolist()])
+        else:
+            det = np.abs(np.linalg.det(Wss))
+        ok = ~(det < 1e-14 * np.maximum(1.0, np.abs(Wss).max(axis=(1, 2))) ** size)
+        if not ok.any():
+            continue
+        rhs = -q[subsets[ok]]
+        if size == 1:
+            lam_sets = (rhs[:, 0] / Wss[ok, 0, 0])[:, None]
+        else:
+            lam_sets = np.linalg.solve(Wss[ok], rhs[..., None])[..., 0]
+        for idx, lam_s in zip(subsets[ok], lam_sets):
             if np.any(lam_s < 0.0):
                 continue
             lam = np.zeros(m)
