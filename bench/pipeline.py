@@ -1,7 +1,8 @@
 """The whole pipeline on templates/default.toml with the default budget and no cache.
 
 Prints each stage's wall and CPU time (CPU of this process and of its finished worker
-processes; a background stage's own worker CPU), then one JSON line with ``wall_s``, ``cpu_s``,
+processes; a background stage's own worker CPU; ``background_pictures_cpu_s``: pictures drawn in
+the background beside the stages and waited for between them), then one JSON line with ``wall_s``, ``cpu_s``,
 ``S_final`` (S after snapping), ``coverage`` (paper object space and household set), ``stages``
 and the peak memory (``peak_rss_mb``: the largest resident set of this process and of any one
 worker; ``peak_pss_total_mb``: the largest sum over this process and all its workers at one
@@ -154,6 +155,11 @@ def main() -> None:
                                    "background": True}
                 print(f"{r.name:<10} {r.seconds:7.2f} s wall  {r.background_cpu_s:7.2f} s CPU"
                       "  (in the background, beside the stages after it)", flush=True)
+        # CPU of no stage: pictures drawn in the background (the build's, the coverage plot),
+        # counted when the pipeline waits for them between stages.
+        between = cpu - sum(t["cpu_s"] for t in timings.values())
+        print(f"{'pictures':<10} {'':>7}        {between:7.2f} s CPU  (drawn in the background, waited for "
+              "between stages)", flush=True)
         doc = json.loads((work / "out" / "design.json").read_text())
     finally:
         shutil.rmtree(work, ignore_errors=True)
@@ -182,7 +188,7 @@ def main() -> None:
         "S_final": doc["snap"]["cost_after"]["S"], "S_kinetics": doc["kinetics"]["cost"]["S"],
         "coverage": {"paper": [cov["paper"]["enveloped"], cov["paper"]["total"]],
                      "household": [cov["household"]["enveloped"], cov["household"]["total"]]},
-        "stages": timings,
+        "stages": timings, "background_pictures_cpu_s": round(between, 2),
     }
     print(f"total      {wall:7.2f} s wall  {cpu:7.2f} s CPU; reference {ref:.3f} s (idle {REFERENCE_IDLE_S} s: "
           f"slowdown x{slowdown:.2f}, load-normalised wall {result['wall_s_load_normalised']:.1f} s); "
