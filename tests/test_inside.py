@@ -70,3 +70,4 @@ def test_the_index_belongs_to_its_mesh():
     b = to_trimesh(f.prism(f.rect(20, 30, 0, 4), 0.0, 2.0))  # may reuse the old mesh's id
     assert not inside.contains(b, [5.0, 2.0, 1.0])[0]
     assert inside.contains(b, [25.0, 2.0, 1.0])[0]
+
