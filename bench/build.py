@@ -1,4 +1,5 @@
-"""Wall time of the whole gripper's build, gate and export (target: <= 10 s).
+"""Wall time of the whole gripper's build, gate and export (target: <= 10 s), and the gate's CPU
+time on one process (``gate_cpu_s``: what it costs whatever the number of workers).
 
 Usage: python bench/build.py [--template templates/velo-paper.toml] [--repeats 3]
 The last line printed is one JSON object.
@@ -26,7 +27,7 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args()
     design = load_design(args.template)
-    build_s, gate_s, total_s, total_cpu_s = [], [], [], []
+    build_s, gate_s, gate_cpu_s, total_s, total_cpu_s = [], [], [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         for k in range(args.repeats):
             P.geometry.cache_clear()  # each repeat builds from scratch (the cache is per design)
@@ -35,6 +36,9 @@ def main() -> None:
             t1 = time.perf_counter()
             gate(design, asm)
             t2 = time.perf_counter()
+            c1 = time.process_time()
+            gate(design, asm, workers=1)
+            gate_cpu_s.append(time.process_time() - c1)
             P.geometry.cache_clear()
             c2 = time.process_time()
             write_build(design, assemble(design), Path(tmp) / f"run{k}")
@@ -47,6 +51,7 @@ def main() -> None:
                   f" ({total_cpu_s[-1]:.2f} s of CPU)")
     print(json.dumps({"template": Path(args.template).name, "repeats": args.repeats,
                       "build_s": round(min(build_s), 3), "gate_s": round(min(gate_s), 3),
+                      "gate_cpu_s": round(min(gate_cpu_s), 3),
                       "build_gate_export_s": round(min(total_s), 3),
                       # CPU time of this (single-threaded) process: what the wall time is on an idle
                       # core, whatever else the machine runs

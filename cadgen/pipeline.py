@@ -4,7 +4,8 @@ Stages, in order: dimensions -> kinetics -> snap -> simulate -> build -> verify 
 A stage marked ``background`` (simulate: only the report reads it) runs on a worker beside the
 stages after it and is recorded when the first stage that ``reads`` it starts. Pictures a stage
 leaves to be drawn in the background (``ctx.drawing``) are waited for before a stage that reads
-everything (the report) or is marked ``after_drawing`` (verify: its renderer is large). Each stage's result is stored in ``DIR/cache/<stage>.json`` with the key (hash) of its inputs: the
+everything (the report) or is marked ``after_drawing`` (verify: its renderer is large). Each
+stage's result is stored in ``DIR/cache/<stage>.json`` with the key (hash) of its inputs: the
 upstream design, the seed, its evaluation budget and the hash of cadgen's own source code. A
 re-run whose key matches reuses the stage (and its files) from the previous output and says so.
 

@@ -351,7 +351,7 @@ class BuildStage(_NothingToRestore):
         limits = _check_built_limits(design, assembly)
         # The pictures need no gate: drawn on a worker while the gate's checks and the printable
         # files (which need no gate result either) are done on the others. The pipeline waits for
-        # the pictures before the report (ctx.drawing), so the stages after this one go on.
+        # the pictures (ctx.drawing) only before verify and the report.
         renders = render_jobs(design, assembly, ctx.out)
         ctx.drawing.append(Background(list(renders.values())))
         checks = Gate(design, assembly)
