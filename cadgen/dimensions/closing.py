@@ -26,6 +26,10 @@ by default), and the distal joint flexes at most to theta2 = THETA2_MAX_DEG (120
 proximal contact beyond the first or a distal contact beyond the second is not reached: the
 finger stops (or, past the straight stop, closes straight, which this model does not follow and
 counts as no proximal contact in the parallel closing).
+
+The closing also gives each case its distal contact's *lever ratio* (:func:`distal_lever_ratio`):
+the geometry half of whether the grasp holds once both links touch. The other half, the joint
+torques, comes from the kinetics (:mod:`.hold`).
 """
 
 from __future__ import annotations
@@ -46,7 +50,7 @@ PARALLEL_END_RAD = min(math.radians(THETA1_MAX_DEG), math.pi / 2 - math.radians(
 #: The distal joint's upper stop (rad): the distal link flexes no further.
 THETA2_MAX_RAD = math.radians(THETA2_MAX_DEG)
 
-ENVELOPED, TOO_LARGE, TOO_SMALL, FINGERTIP, COLLIDE, NO_DISTAL, LOW_THETA1, LOW_CLOSURE = range(8)
+ENVELOPED, TOO_LARGE, TOO_SMALL, FINGERTIP, COLLIDE, NO_DISTAL, LOW_THETA1, LOW_CLOSURE, LIFTS_OFF = range(9)
 OUTCOMES = (
     "enveloped",
     "too large to fit",
@@ -56,6 +60,7 @@ OUTCOMES = (
     "no distal contact within its stop",
     "theta1 < 45 deg",
     "theta1 + theta2 < 110 deg",
+    "proximal lifts off under the distal contact",  # set by :mod:`.hold`, not by the geometry
 )
 
 
@@ -312,6 +317,9 @@ class Closing:
     proximal_contact: np.ndarray
     distal_contact: np.ndarray
     score: np.ndarray
+    #: m1 / m2 of the distal contact (:func:`distal_lever_ratio`; inf where the contact cannot
+    #: resist the distal joint's flexion, nan where there is no distal contact).
+    lever_ratio: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -411,7 +419,68 @@ def close(dims, theta_open: float, poly: Polys, swept: Polys, center_y, overlap=
     touched = prox & (e.s_dd <= e.s_cc) & (e.s_dd <= e.s_fold)
     theta1 = np.where(prox, e.theta1, theta_open + e.s_stop)
     phi = np.where(prox, e.phi, np.pi / 2)
-    return Closing(outcome, theta1, phi - theta1, prox, touched, _score(e.conditions, shape))
+    ratio = distal_lever_ratio(dims, theta1, phi, poly, np.asarray(center_y, dtype=float))
+    return Closing(outcome, theta1, phi - theta1, prox, touched, _score(e.conditions, shape),
+                   np.where(touched, ratio, np.nan))
+
+
+def distal_lever_ratio(dims, theta1, phi, poly: Polys, center_y) -> np.ndarray:
+    """(K, D) m1 / m2 of the distal link's contact at the pose (theta1, phi = theta1 + theta2).
+
+    The distal link touches the object where its centre segment J2 -> tip comes within the
+    object's radius plus the link's half thickness of the object's core polygon; the contact
+    normal n (unit, from the object towards the link) is the direction between that nearest
+    pair. A frictionless contact pushes the link along n, so its force lambda_d has moments
+    lambda_d m_k about the joints, m_k = (q - J_k) x n (z component; q the link's point nearest
+    the object: the moment of a force along n does not depend on where along n it acts). A
+    contact on the link's inner face has n normal to the link and m2 = -(distance of q from J2);
+    the rounded fingertip end pushing on a face with the link nearly square to it has n almost
+    along the link and |m2| small.
+
+    Equilibrium with both contacts (the object fixed, the contacts frictionless, the joint
+    torques tau1, tau2 of the tendon and springs): at J2, tau2 + lambda_d m2 = 0, so
+    lambda_d = tau2 / -m2, which needs m2 < 0 (the contact resists flexion); at J1,
+    tau1 + lambda_d m1 + lambda_p m_p = 0 with the proximal contact's m_p < 0, so the proximal
+    link stays on the object (lambda_p >= 0) exactly when tau1 >= (m1 / m2) tau2. The ratio is
+    geometry alone; where it is large (the fingertip's end pushing on a face just above J2's
+    height) the distal contact load opens the proximal joint, the proximal link lifts off and
+    the tip slides along the face onto the distal stop. inf where m2 >= 0.
+    """
+    L0, _w0, L1, _w1, L2, _w2 = (float(v) for v in dims)
+    t1 = np.asarray(theta1, dtype=float)
+    j1x = L0 / 2
+    j2x, j2y = j1x + L1 * np.cos(t1), L1 * np.sin(t1)
+    ux, uy = np.cos(phi), np.sin(phi)
+    tx, ty = j2x + L2 * ux, j2y + L2 * uy
+    vx, vy = poly.vx, poly.vy + center_y  # (M, K, D)
+    # Each core vertex against the link's centre segment.
+    s = np.clip((vx - j2x) * ux + (vy - j2y) * uy, 0.0, L2)
+    qx, qy = j2x + s * ux, j2y + s * uy
+    nx, ny = qx - vx, qy - vy
+    dist = np.hypot(nx, ny)
+    k = np.argmin(dist, axis=0)[None]
+    best = np.take_along_axis(dist, k, 0)[0]
+    bqx, bqy = np.take_along_axis(qx, k, 0)[0], np.take_along_axis(qy, k, 0)[0]
+    bnx, bny = np.take_along_axis(nx, k, 0)[0], np.take_along_axis(ny, k, 0)[0]
+    if len(poly.vx) > 1:
+        # The fingertip against each core edge (zero-length edges have length -1: skipped).
+        ex, ey, length = poly.ux, poly.uy, poly.length
+        a = np.clip((tx - vx) * ex + (ty - vy) * ey, 0.0, np.maximum(length, 0.0))
+        fx, fy = tx - (vx + a * ex), ty - (vy + a * ey)
+        d = np.where(length > 0, np.hypot(fx, fy), np.inf)
+        k = np.argmin(d, axis=0)[None]
+        de = np.take_along_axis(d, k, 0)[0]
+        closer = de < best
+        best = np.where(closer, de, best)
+        bqx, bqy = np.where(closer, tx, bqx), np.where(closer, ty, bqy)
+        bnx = np.where(closer, np.take_along_axis(fx, k, 0)[0], bnx)
+        bny = np.where(closer, np.take_along_axis(fy, k, 0)[0], bny)
+    inv = 1.0 / np.maximum(best, 1e-12)
+    bnx, bny = bnx * inv, bny * inv
+    m1 = (bqx - j1x) * bny - bqy * bnx
+    m2 = (bqx - j2x) * bny - (bqy - j2y) * bnx
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(m2 < -1e-9, m1 / np.where(m2 < -1e-9, m2, -1.0), np.inf)
 
 
 def close_score(dims, theta_open: float, poly: Polys, swept: Polys, center_y,

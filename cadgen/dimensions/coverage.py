@@ -12,16 +12,18 @@ over the successful samples. Everything is batched over objects x depths.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..design import Design
-from .closing import (ENVELOPED, MIN_THETA1_RAD, OUTCOMES, Polys, bar_overlap_intervals, close,
+from .closing import (ENVELOPED, LIFTS_OFF, MIN_THETA1_RAD, OUTCOMES, Polys, bar_overlap_intervals, close,
                       close_score, penetration, pose_bars)
 from .objects import POLYGON, Profile
 from .bands import band_widths, chosen_bands, depth_runs
+from .hold import hold_check
 from .shapes import profile_polygon, right_half, swept_pattern
 
 DEPTH_COARSE = 24  # first pass: evenly spaced depths per object
@@ -94,6 +96,20 @@ class Cases:
     prox: np.ndarray
     dist: np.ndarray
     score: np.ndarray
+    lever_ratio: np.ndarray
+
+    def held(self, hold) -> "Cases":
+        """These cases with the hold condition (:mod:`.hold`) applied to the enveloping ones:
+        ``hold(theta1, theta2, lever_ratio)`` -> margin; a case with a negative margin becomes
+        LIFTS_OFF and its score the margin."""
+        k = np.flatnonzero(self.score >= 0)
+        if not len(k):
+            return self
+        m = np.asarray(hold(self.theta1[k], self.theta2[k], self.lever_ratio[k]), dtype=float)
+        outcome, score = self.outcome.copy(), self.score.copy()
+        score[k] = np.minimum(score[k], m)
+        outcome[k[m < 0]] = LIFTS_OFF
+        return dataclasses.replace(self, outcome=outcome, score=score)
 
 
 @dataclass(frozen=True)
@@ -169,7 +185,8 @@ def simulate_entries(dims, theta_open: float, prepared: PreparedObjects, *,
         parts.append((g.entries[rows], cy[:, 0] - s.c_min[rows], res))
     return Cases(np.concatenate([e for e, _, _ in parts]), np.concatenate([d for _, d, _ in parts]),
                  *(np.concatenate([getattr(r, f).ravel() for _, _, r in parts])
-                   for f in ("outcome", "theta1", "theta2", "proximal_contact", "distal_contact", "score")))
+                   for f in ("outcome", "theta1", "theta2", "proximal_contact", "distal_contact", "score",
+                             "lever_ratio")))
 
 
 def best_scores(dims, theta_open: float, prepared: PreparedObjects, *,
@@ -391,15 +408,19 @@ def score(dims, theta_open: float, prepared: PreparedObjects, *, tol_mm: float =
 
 def evaluate(design: Design, profiles, *, both_approaches: bool = False,
              tol_mm: float = DEPTH_TOL_MM, prepared: PreparedObjects | None = None,
-             depth="free", min_band_mm: float = 0.0) -> Coverage:
+             depth="free", min_band_mm: float = 0.0, hold: bool = True) -> Coverage:
     """Coverage of an object set by a design, with per-object outcomes, angles, depth ranges and
     depth bands (every entry gets the dense pass, so they are exact to tol_mm). An object counts
     as enveloped when its band under ``depth`` is at least ``min_band_mm`` wide (0: when any
-    sampled depth envelops, the paper's count, for depth "free")."""
+    sampled depth envelops, the paper's count, for depth "free"). With ``hold`` a sample envelops
+    only if the grasp holds with the design's own joint torques (:mod:`.hold`: the proximal link
+    stays on the object under the distal contact's load); without it, the geometry alone."""
     if prepared is None:
         prepared = prepare(profiles, both_approaches=both_approaches)
     sim = simulate_entries(design.dimension_vector(), open_theta1(design), prepared,
                            tol_mm=tol_mm, dense_all=True)
+    if hold:
+        sim = sim.held(hold_check(design))
     n = len(prepared.profiles)
     entry, ok, margin, runs, band_lo, band_hi = _band_approach(
         sim, n, prepared.both_approaches, depth, min_band_mm, tol_mm)
