@@ -18,6 +18,14 @@ stops (the physical finger's, cadgen/kinetics/travel.py, which the simulator use
 closing (theta2 = 90 deg - theta1) ends at the proximal stop or the distal joint's straight
 stop, and the distal link flexes at most to theta2 = THETA2_MAX_DEG.
 
+The grasp must also hold, checked here by its own statics: at the contact pose the nearest cloud
+point to each link gives that contact's normal (from the object towards the link) and point;
+with the design's joint torques (the kinetics model, cadgen/kinetics/torques.py, as the simulator
+uses) at (1 - behaviour.envelop_force_margin) x f_envel and at f_envel, the frictionless contact
+forces that balance them, lambda_d = -tau2 / m2 and lambda_p = -(tau1 + lambda_d m1) / m_p (m the
+moments of the unit normals about the joints), must both be >= 0: otherwise the proximal link
+lifts off and the fingertip slides onto the distal stop.
+
 For each object called enveloped, the reported band [lo, hi] must be >= MIN_BAND_MM wide and
 every depth lo, lo + 2, ..., hi (and hi itself) must envelop here. Last line: one JSON object.
 """
@@ -37,6 +45,8 @@ from scipy.spatial import ConvexHull
 from cadgen.design import load_design
 from cadgen.dimensions.coverage import evaluate
 from cadgen.dimensions.objectset import design_object_set
+from cadgen.kinetics.cost import CostConfig, design_lengths
+from cadgen.kinetics.torques import joint_torques
 from cadgen.kinetics.travel import THETA1_MAX_DEG, THETA2_MAX_DEG, THETA2_MIN_DEG
 
 MIN_BAND_MM = 10.0
@@ -98,9 +108,48 @@ def _first(events, lo, hi):
     return fine[np.flatnonzero(events(fine))[0]]
 
 
-def envelops(dims, theta_open: float, pts: np.ndarray, depth_mm: float) -> tuple[bool, str]:
+def _nearest(pts, ax, ay, bx, by):
+    """(point on the segment a-b nearest the cloud, unit normal from the cloud towards it)."""
+    d = np.array([bx - ax, by - ay])
+    t = np.clip(((pts - [ax, ay]) @ d) / max(d @ d, 1e-12), 0.0, 1.0)
+    q = np.array([ax, ay]) + t[:, None] * d
+    diff = q - pts
+    k = int(np.argmin(np.hypot(diff[:, 0], diff[:, 1])))
+    return q[k], diff[k] / np.hypot(*diff[k])
+
+
+def holds(design, torques, j1, j2, prox, dist) -> tuple[bool, str]:
+    """The statics of the grasp (module docstring): ``prox`` / ``dist`` (point, normal) of the two
+    contacts, ``torques`` [(tau1, tau2), ...] at the check forces."""
+    cross = lambda r, n: r[0] * n[1] - r[1] * n[0]  # noqa: E731
+    m_p = cross(prox[0] - j1, prox[1])
+    m1, m2 = cross(dist[0] - j1, dist[1]), cross(dist[0] - j2, dist[1])
+    for (t1, t2), force in zip(torques, _check_forces(design)):
+        lam_d = -t2 / m2 if m2 < 0 else -np.inf
+        lam_p = -(t1 + lam_d * m1) / m_p if m_p < 0 else -np.inf
+        if not (lam_d >= 0 and lam_p >= 0):
+            return False, (f"the grasp does not hold at {force:g} N: contact forces proximal {lam_p:.3g} N, "
+                           f"distal {lam_d:.3g} N (the proximal link lifts off)")
+    return True, "enveloped"
+
+
+def _check_forces(design):
+    f = design.model.f_envel_n
+    return (1.0 - design.behaviour.envelop_force_margin) * f, f
+
+
+def _torques(design, t1: float, t2: float):
+    cfg = CostConfig.from_model(design.model)
+    ps = cfg.poses
+    tq = joint_torques(np.array(design.kinetic_vector(), dtype=float)[None], design_lengths(design),
+                       np.array([t1]), np.array([t2]), mu=cfg.mu, entry=cfg.entry,
+                       open_theta=(ps.open_theta1, ps.open_theta2))
+    return [tuple(float(np.ravel(v)[0]) for v in tq.moving(f)) for f in _check_forces(design)]
+
+
+def envelops(dims, theta_open: float, pts: np.ndarray, depth_mm: float, design=None) -> tuple[bool, str]:
     """Brute-force closing of the right finger on the object with its lowest point depth_mm
-    above the palm face."""
+    above the palm face; with ``design``, the grasp must also hold under its torques."""
     L0, w0, L1, w1, L2, w2 = dims
     obj = pts + [0.0, w0 / 2 - pts[:, 1].min() + depth_mm]
     a = L0 / 2
@@ -142,7 +191,13 @@ def envelops(dims, theta_open: float, pts: np.ndarray, depth_mm: float) -> tuple
                        f"{THETA2_MAX_DEG:g} deg")
     if p_dist < math.radians(110.0):
         return False, f"theta1 + theta2 {math.degrees(p_dist):.2f} < 110"
-    return True, "enveloped"
+    if design is None:
+        return True, "enveloped"
+    tx, ty = jx + L2 * math.cos(p_dist), jy + L2 * math.sin(p_dist)
+    prox_c = _nearest(obj, a, 0.0, jx, jy)
+    dist_c = _nearest(obj, jx, jy, tx, ty)
+    return holds(design, _torques(design, t_prox, p_dist - t_prox), np.array([a, 0.0]), np.array([jx, jy]),
+                 prox_c, dist_c)
 
 
 def check(design, coverage: dict) -> dict:
@@ -159,7 +214,7 @@ def check(design, coverage: dict) -> dict:
             continue
         pts = outline(o)
         for depth in [*np.arange(lo, hi, DEPTH_STEP_MM), hi]:
-            ok, why = envelops(dims, theta_open, pts, float(depth))
+            ok, why = envelops(dims, theta_open, pts, float(depth), design)
             if not ok:
                 failures.append({"name": o["name"], "depth_mm": round(float(depth), 3), "reason": why})
     return {"checked": checked, "failures": failures}
@@ -176,7 +231,9 @@ def main() -> None:
     if args.out_dir:
         out = Path(args.out_dir)
         design = load_design(out / "design.toml")
-        coverage = json.loads((out / "design.json").read_text())["dimensions"]["objects"]["result"]
+        doc = json.loads((out / "design.json").read_text())
+        # The final design's coverage (the snap stage's), else the dimensions stage's.
+        coverage = doc["snap"].get("objects") or doc["dimensions"]["objects"]["result"]
         label = str(out)
     elif args.template:
         design = load_design(args.template)

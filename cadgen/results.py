@@ -100,6 +100,11 @@ class SnapStageResult(JsonRecord):
     parts: dict
     report: dict
     design_toml: str
+    #: The object set's coverage and the paper / household counts of the final design, with its
+    #: own joint torques (a grasp must hold: cadgen/dimensions/hold.py); the dimensions stage's
+    #: are with the template's torques.
+    objects: dict | None = None
+    coverage: dict | None = None
 
     def springs(self) -> list[SpringChange]:
         return [SpringChange.from_json(row) for row in self.report["springs"]]
@@ -158,3 +163,20 @@ class VerifyStageResult(JsonRecord):
 @dataclass(frozen=True)
 class ReportResult(JsonRecord):
     files: list
+
+
+def final_set_coverage(results) -> dict:
+    """The object set's coverage JSON of the final design (the snap stage's, with the final joint
+    torques), or the dimensions stage's when the snap record predates it."""
+    snap = results.get("snap")
+    if snap is not None and snap.objects is not None:
+        return snap.objects
+    return results["dimensions"].objects["result"]
+
+
+def final_coverage_summary(results) -> dict:
+    """The paper / household counts of the final design (see :func:`final_set_coverage`)."""
+    snap = results.get("snap")
+    if snap is not None and snap.coverage is not None:
+        return snap.coverage
+    return results["dimensions"].coverage

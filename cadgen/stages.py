@@ -44,7 +44,7 @@ from .parts.snap import snap_design
 from .report.write import write_report
 from .resources import data_path
 from .results import (BomResult, BuildResult, DimensionsResult, JsonRecord, KineticsResult, ReportResult,
-                      SimulateResult, SnapStageResult, VerifyStageResult)
+                      SimulateResult, SnapStageResult, VerifyStageResult, final_set_coverage)
 from .simexport.files import write_sim_files
 from .simexport.stage import verify_stage
 from .simulate.plots import plot_angles, plot_frames
@@ -249,7 +249,8 @@ class SnapStage(_DesignStage):
             closing_window_n=None if window is None else _rounded(window, 6),
             parts={"proximal_spring": p.proximal_spring, "distal_spring": p.distal_spring,
                    "extensor_spring": p.extensor_spring, "tendon_line": p.tendon_line},
-            report=json.loads(json.dumps(snap_report, default=float)), design_toml=design.to_toml())
+            report=json.loads(json.dumps(snap_report, default=float)), design_toml=design.to_toml(),
+            objects=_set_coverage(design, ctx.object_set).to_json(), coverage=_coverage_summary(design))
         return record, []
 
     def summary(self, r: SnapStageResult) -> str:
@@ -289,7 +290,7 @@ class SimulateStage(_NothingToRestore):
             label = "free" if obj is None else obj.replace(":", "")
             files += [f"img/closing-{label}-angles.png", f"img/closing-{label}-frames.png"]
             runs[label] = {k: v for k, v in sim.to_json().items() if k != "steps"}
-        set_checks = _set_simulations(design, ctx.object_set, ctx.results["dimensions"].objects["result"])
+        set_checks = _set_simulations(design, ctx.object_set, final_set_coverage(ctx.results))
         return SimulateResult(checks=checks.to_json(), runs=runs, set_checks=set_checks), files
 
     def summary(self, r: SimulateResult) -> str:

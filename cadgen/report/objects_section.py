@@ -4,6 +4,7 @@ enveloping force margin, and the robot's size limits."""
 
 from __future__ import annotations
 
+from ..results import final_set_coverage
 from .blocks import Block
 
 
@@ -16,7 +17,8 @@ def object_set_blocks(ctx) -> list[Block]:
     """The set the dimensions were chosen for: coverage under the depth requirement, each
     object's size, outcome and depth band, and the objects that cannot meet the band."""
     objs = ctx.results["dimensions"].objects
-    c0, c1 = objs["start"], objs["result"]
+    c0, c1 = objs["start"], final_set_coverage(ctx.results)
+    claimed = objs["result"]
     depth = objs["depth"]
     where = ("free (any depth from the palm to the fingertips)" if depth == "free" else
              "pressed against the palm" if depth == "palm" else f"{depth:g} mm above the palm")
@@ -24,10 +26,13 @@ def object_set_blocks(ctx) -> list[Block]:
         Block("h2", "Which objects it envelops"),
         Block("p", (f"Objects from {objs['from']}. An object counts as enveloped when it envelops "
                     f"(first proximal contact at θ1 ≥ 45°, proximal and distal contacts, θ1 + θ2 ≥ 110°, "
-                    f"no fingertip collision) over a band of approach depths at least "
-                    f"{objs['min_depth_band_mm']:g} mm wide; approach depth: {where}. Enveloped: "
+                    f"no fingertip collision, and the grasp holds: the proximal link stays on the object under "
+                    f"the distal contact's load at the final design's joint torques) over a band of approach "
+                    f"depths at least {objs['min_depth_band_mm']:g} mm wide; approach depth: {where}. Enveloped: "
                     f"{c1['enveloped']}/{c1['total']} (weight {c1['enveloped_weight']:g}/{c1['total_weight']:g}); "
-                    f"the template's dimensions: {c0['enveloped']}/{c0['total']}.")),
+                    f"the dimensions search's result with the template's torques: "
+                    f"{claimed['enveloped']}/{claimed['total']}; the template's dimensions: "
+                    f"{c0['enveloped']}/{c0['total']}.")),
     ]
     if c1["band_too_short"]:
         blocks.append(Block("p", ("Envelop at some depth, but over less than the required band: "

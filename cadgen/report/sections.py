@@ -13,6 +13,7 @@ import math
 from ..bom.write import cost_sentence
 from ..catalog.load import extension_spring
 from ..design import KINETIC_PARAMS, KINETIC_UNITS
+from ..results import final_coverage_summary
 from .blocks import Block, Link, Status, fmt
 from .verdicts import headline, object_jumps, verdicts
 from .viewer import POSES, SCRIPTS, glb_files
@@ -59,7 +60,7 @@ def _object_name(spec: str | None) -> str:
 def summary_blocks(ctx) -> list[Block]:
     design = ctx.designs["snap"]
     snap = ctx.results["snap"]
-    cov = ctx.results["dimensions"].coverage
+    cov = final_coverage_summary(ctx.results)
     ok, text = headline(verdicts(design, ctx.results))
     return [
         Block("h1", f"cadgen report: {design.name}"),
@@ -238,7 +239,11 @@ def simulation_blocks(ctx) -> list[Block]:
 def coverage_blocks(ctx) -> list[Block]:
     dim = ctx.results["dimensions"]
     rows = []
-    for label, c in (("start (template)", dim.coverage_start), ("optimized", dim.coverage)):
+    final = final_coverage_summary(ctx.results)
+    columns = [("start (template)", dim.coverage_start), ("optimized", dim.coverage)]
+    if final is not dim.coverage:
+        columns.append(("final design (its own torques)", final))
+    for label, c in columns:
         p, h = c["paper"], c["household"]
         rows.append([label, f"{p['circles_1mm'][0]}/{p['circles_1mm'][1]}",
                      f"{p['circle_sizes_10mm'][0]}/{p['circle_sizes_10mm'][1]}",
