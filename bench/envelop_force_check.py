@@ -13,6 +13,10 @@ cadgen/dimensions/envelop_poses.py). This check does not use that reduction:
   (1 - margin) x f_envel on K enveloped objects spread evenly over the set's widths (the smallest
   and the largest among them), each at the low end, the middle and the high end of its band.
 
+The bands are the output design's own coverage (cadgen/dimensions/coverage.evaluate, with the
+hold rule of cadgen/dimensions/hold.py under the design's joint torques, as the snap stage records
+it); ``--geometry-only`` drops that rule, to see the closings it refuses.
+
 ``--objects`` / ``--units``: the set the output was designed for, when not the template's.
 Last line: one JSON object.
 """
@@ -77,13 +81,15 @@ def main() -> None:
     ap.add_argument("--objects")
     ap.add_argument("--units")
     ap.add_argument("--sims", type=int, default=10)
+    ap.add_argument("--geometry-only", action="store_true", help="bands without the hold rule")
     args = ap.parse_args()
     t0 = time.perf_counter()
     out = Path(args.out_dir)
     design = load_design(out / "design.toml")
     profiles, both, label = design_object_set(design, args.objects, args.units)
     o = design.objects
-    coverage = evaluate(design, profiles, both_approaches=both, depth=o.depth, min_band_mm=o.min_depth_band_mm)
+    coverage = evaluate(design, profiles, both_approaches=both, depth=o.depth, min_band_mm=o.min_depth_band_mm,
+                        hold=not args.geometry_only)
     model = model_check(design, coverage)
     sims = sim_check(design, profiles, coverage, args.sims)
     for f in sims["failures"]:
