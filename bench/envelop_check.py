@@ -109,13 +109,28 @@ def _first(events, lo, hi):
 
 
 def _nearest(pts, ax, ay, bx, by):
-    """(point on the segment a-b nearest the cloud, unit normal from the cloud towards it)."""
-    d = np.array([bx - ax, by - ay])
-    t = np.clip(((pts - [ax, ay]) @ d) / max(d @ d, 1e-12), 0.0, 1.0)
-    q = np.array([ax, ay]) + t[:, None] * d
+    """(point on the segment a-b nearest the outline, unit normal from the outline towards it).
+    The outline is the closed polyline through the cloud's points (in order), so a flat face
+    gives its exact normal: the nearest pair is a cloud point against the segment or an end of
+    the segment against an outline edge."""
+    a, b = np.array([ax, ay]), np.array([bx, by])
+    d = b - a
+    t = np.clip(((pts - a) @ d) / max(d @ d, 1e-12), 0.0, 1.0)
+    q = a + t[:, None] * d
     diff = q - pts
-    k = int(np.argmin(np.hypot(diff[:, 0], diff[:, 1])))
-    return q[k], diff[k] / np.hypot(*diff[k])
+    dist = np.hypot(diff[:, 0], diff[:, 1])
+    k = int(np.argmin(dist))
+    best, point, normal = dist[k], q[k], diff[k]
+    e = np.roll(pts, -1, axis=0) - pts
+    length2 = np.maximum(np.einsum("ij,ij->i", e, e), 1e-12)
+    for end in (a, b):
+        u = np.clip(np.einsum("ij,ij->i", end - pts, e) / length2, 0.0, 1.0)
+        off = end - (pts + u[:, None] * e)
+        de = np.hypot(off[:, 0], off[:, 1])
+        j = int(np.argmin(de))
+        if de[j] < best:
+            best, point, normal = de[j], end, off[j]
+    return point, normal / np.hypot(*normal)
 
 
 def holds(design, torques, j1, j2, prox, dist) -> tuple[bool, str]:
@@ -239,7 +254,7 @@ def main() -> None:
         design = load_design(args.template)
         profiles, both, label = design_object_set(design, args.objects, args.units)
         coverage = evaluate(design, profiles, both_approaches=both, depth=design.objects.depth,
-                            min_band_mm=design.objects.min_depth_band_mm).to_json()
+                            min_band_mm=design.objects.min_depth_band_mm, hold=True).to_json()
     else:
         ap.error("give OUT_DIR or --template")
     result = check(design, coverage)

@@ -78,9 +78,11 @@ def _household():
     return load_objects(HOUSEHOLD_CSV)
 
 
-def _coverage_summary(design: Design) -> dict:
-    paper = evaluate(design, paper_object_space())
-    house = evaluate(design, _household(), both_approaches=True)
+def _coverage_summary(design: Design, *, hold: bool = False) -> dict:
+    """The paper / household counts (any depth); ``hold``: with the grasp-holds rule under the
+    design's torques (cadgen/dimensions/hold.py), for the final design."""
+    paper = evaluate(design, paper_object_space(), hold=hold)
+    house = evaluate(design, _household(), both_approaches=True, hold=hold)
     circles = [o for o in paper.objects if o.profile.shape == "circle"]
     sizes = sorted({round(o.profile.width_mm) for o in circles if round(o.profile.width_mm) % 10 == 0})
     sizes_ok = [s for s in sizes if any(o.enveloped and round(o.profile.width_mm) == s for o in circles)]
@@ -153,11 +155,13 @@ def object_set_digest(object_set) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def _set_coverage(design: Design, object_set):
-    """The design's :class:`~cadgen.dimensions.coverage.Coverage` of the object set."""
+def _set_coverage(design: Design, object_set, *, hold: bool = False):
+    """The design's :class:`~cadgen.dimensions.coverage.Coverage` of the object set (``hold``: see
+    :func:`_coverage_summary`)."""
     profiles, both, _label = object_set
     o = design.objects
-    return evaluate(design, profiles, both_approaches=both, depth=o.depth, min_band_mm=o.min_depth_band_mm)
+    return evaluate(design, profiles, both_approaches=both, depth=o.depth, min_band_mm=o.min_depth_band_mm,
+                    hold=hold)
 
 
 def _with_set_poses(design: Design, coverage) -> Design:
@@ -250,7 +254,8 @@ class SnapStage(_DesignStage):
             parts={"proximal_spring": p.proximal_spring, "distal_spring": p.distal_spring,
                    "extensor_spring": p.extensor_spring, "tendon_line": p.tendon_line},
             report=json.loads(json.dumps(snap_report, default=float)), design_toml=design.to_toml(),
-            objects=_set_coverage(design, ctx.object_set).to_json(), coverage=_coverage_summary(design))
+            objects=_set_coverage(design, ctx.object_set, hold=True).to_json(),
+            coverage=_coverage_summary(design, hold=True))
         return record, []
 
     def summary(self, r: SnapStageResult) -> str:

@@ -245,18 +245,25 @@ def test_robot_limits_in_the_search_and_unreachable_limits(tmp_path):
 
 
 def test_independent_check_agrees_with_the_coverage():
-    """bench/envelop_check.py's brute-force closing confirms every enveloped object over its
-    band, and rejects depths just outside the hand-computed band of the 90 mm circle."""
+    """bench/envelop_check.py's brute-force closing and its own statics confirm every enveloped
+    object over its band (the coverage with the hold rule, as the snap stage records it), find
+    the slip at the lowest depth of a geometry-only band, and reject depths just outside the
+    hand-computed band of the 90 mm circle."""
     import importlib.util
 
     spec = importlib.util.spec_from_file_location("envelop_check", ROOT / "bench" / "envelop_check.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    design = load_design(TEMPLATE)
-    cov = evaluate(design, [Profile("jar", "circle", 72.0, 72.0), Profile("box", "rectangle", 50.0, 60.0)],
-                   both_approaches=True, min_band_mm=10.0).to_json()
-    result = mod.check(design, cov)
+    built = load_design(ROOT / "tests" / "data" / "band-bottom-slip.toml")
+    objects = [Profile("jar", "circle", 72.0, 72.0), Profile("box", "rectangle", 50.0, 80.0)]
+    cov = evaluate(built, objects, both_approaches=True, min_band_mm=10.0, hold=True).to_json()
+    result = mod.check(built, cov)
     assert result["checked"] == 2 and result["failures"] == []
+    geometric = evaluate(built, objects, both_approaches=True, min_band_mm=10.0).to_json()
+    slips = mod.check(built, geometric)["failures"]
+    assert [f["name"] for f in slips] == ["box"] and "lifts off" in slips[0]["reason"]
+    assert slips[0]["depth_mm"] == pytest.approx(geometric["objects"][1]["depth_band_mm"][0], abs=1e-3)
+    design = load_design(TEMPLATE)
     pts = mod.outline({"shape": "circle", "width_mm": 90.0, "height_mm": 90.0, "approach": "height"})
     dims, theta = design.dimension_vector(), math.radians(design.model.fingertip_theta1_deg[0])
     assert not mod.envelops(dims, theta, pts, 2.1)[0] and mod.envelops(dims, theta, pts, 2.5)[0]

@@ -408,13 +408,14 @@ def score(dims, theta_open: float, prepared: PreparedObjects, *, tol_mm: float =
 
 def evaluate(design: Design, profiles, *, both_approaches: bool = False,
              tol_mm: float = DEPTH_TOL_MM, prepared: PreparedObjects | None = None,
-             depth="free", min_band_mm: float = 0.0, hold: bool = True) -> Coverage:
+             depth="free", min_band_mm: float = 0.0, hold: bool = False) -> Coverage:
     """Coverage of an object set by a design, with per-object outcomes, angles, depth ranges and
     depth bands (every entry gets the dense pass, so they are exact to tol_mm). An object counts
     as enveloped when its band under ``depth`` is at least ``min_band_mm`` wide (0: when any
-    sampled depth envelops, the paper's count, for depth "free"). With ``hold`` a sample envelops
-    only if the grasp holds with the design's own joint torques (:mod:`.hold`: the proximal link
-    stays on the object under the distal contact's load); without it, the geometry alone."""
+    sampled depth envelops, the paper's count, for depth "free"). Without ``hold``, the geometry
+    alone (the dims search's model); with it a sample envelops only if the grasp also holds with
+    the design's own joint torques (:mod:`.hold`: both contacts press, the proximal link stays
+    on the object under the distal contact's load): the coverage of a finished design."""
     if prepared is None:
         prepared = prepare(profiles, both_approaches=both_approaches)
     sim = simulate_entries(design.dimension_vector(), open_theta1(design), prepared,

@@ -8,7 +8,10 @@ pose, the distal contact carries lambda_d = tau2 / -m2 and the proximal contact
 lambda_p = (tau1 - (m1 / m2) tau2) / -m_p, where m1 / m2 is the distal contact's lever ratio
 (:func:`.closing.distal_lever_ratio`). The grasp holds only with lambda_p >= 0:
 
-    tau1 - (m1 / m2) tau2 >= 0.
+    tau1 - (m1 / m2) tau2 >= 0,
+
+and with lambda_d >= 0, tau2 >= 0 (the distal joint presses the distal link on the object; the
+kinetic search's ``envelops_set`` holds it along the flex path to the set's contact poses).
 
 Otherwise the distal contact's load opens the proximal joint: the proximal link lifts off and
 the fingertip slides along the object until the distal joint reaches its stop (the simulator
@@ -24,8 +27,11 @@ forces exactly when it holds at both; below the margin force, down to where the 
 starts flexing (tau2 = 0, lambda_d = 0, lambda_p = tau1 / -m_p > 0 by the kinetic search's
 ``envelops_set``), it is linear too, and positive at that end.
 
-The margin reported per case is (tau1 - r tau2) / (|tau1| + |r tau2|) at the worse force, in
-[-1, 1], the same sign as lambda_p.
+The margin reported per case is the worse, over both forces, of (tau1 - r tau2) / (|tau1| +
+|r tau2|) (the sign of lambda_p) and tau2 / |tau| (the sign of lambda_d), in [-1, 1].
+
+The rule needs the joint torques, so it belongs to a finished design: the dims search and the
+dims stage use the geometry alone, the snap stage's coverage of the final design applies it.
 """
 
 from __future__ import annotations
@@ -61,9 +67,9 @@ def hold_margin(design: Design, theta1, theta2, lever_ratio) -> np.ndarray:
     worst = np.ones(t1.size)
     for force in hold_forces_n(design):
         a, b = (np.ravel(v) for v in tq.moving(force))
-        num = a - rr * b
-        den = np.maximum(np.abs(a) + np.abs(rr * b), 1e-12)
-        worst = np.minimum(worst, num / den)
+        lift = (a - rr * b) / np.maximum(np.abs(a) + np.abs(rr * b), 1e-12)
+        press = b / np.maximum(np.hypot(a, b), 1e-12)
+        worst = np.minimum(worst, np.minimum(lift, press))
     return np.where(finite, worst, -1.0)
 
 
