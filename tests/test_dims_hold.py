@@ -4,12 +4,15 @@ load (cadgen/dimensions/hold.py). A hand-computed fingertip-end contact refused,
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
 import numpy as np
 import pytest
+from click.testing import CliRunner
 
+from cadgen.cli import cli
 from cadgen.design import load_design
 from cadgen.dimensions.closing import ENVELOPED, LIFTS_OFF, close
 from cadgen.dimensions.coverage import Cases, _setup, evaluate, prepare
@@ -113,8 +116,8 @@ def test_band_bottom_slip_refused_where_the_simulator_ejects():
     # simulator ejects it at 17 N (the tip's end on the side face 5.8 mm above J2: ratio 10.5,
     # tau1 / tau2 = 7.65); the hold rule starts it where the simulator envelops at 17 N and 20 N.
     prof = parse_object("rectangle:90x60")
-    geo = evaluate(DESIGN, [prof], depth="free", min_band_mm=10.0, hold=False).objects[0]
-    held = evaluate(DESIGN, [prof], depth="free", min_band_mm=10.0).objects[0]
+    geo = evaluate(DESIGN, [prof], depth="free", min_band_mm=10.0).objects[0]
+    held = evaluate(DESIGN, [prof], depth="free", min_band_mm=10.0, hold=True).objects[0]
     old, new = geo.depth_band_mm[0], held.depth_band_mm[0]
     assert old == pytest.approx(28.46, abs=0.01) and new == pytest.approx(30.46, abs=0.01)
     assert held.depth_band_mm[1] == pytest.approx(geo.depth_band_mm[1])
@@ -131,3 +134,16 @@ def test_hold_margin_sign_is_the_proximal_contact_force():
     m = hold_margin(DESIGN, [t1, t1], [t2, t2], [10.46, 6.0])
     assert m[0] < 0 < m[1]
     assert hold_margin(DESIGN, [t1], [t2], [np.inf])[0] == -1.0
+
+
+def test_dims_eval_hold_flag():
+    # `cadgen dims eval --hold` applies the rule with the template's own torques; without it the
+    # bands are the closing geometry's (what the dims search optimizes).
+    path = str(Path(__file__).parent / "data" / "band-bottom-slip.toml")
+    bands = {}
+    for flags in ([], ["--hold"]):
+        result = CliRunner().invoke(cli, ["dims", "eval", path, "--json", *flags])
+        assert result.exit_code == 0, result.output
+        objs = {o["name"]: o for o in json.loads(result.output)["objects"]}
+        bands[bool(flags)] = objs["rectangle 90x60"]["depth_band_mm"][0]
+    assert bands[False] == pytest.approx(28.46, abs=0.01) and bands[True] == pytest.approx(30.46, abs=0.01)

@@ -61,18 +61,22 @@ def command() -> None:
 @command.command("eval")
 @click.argument("template", type=click.Path(dir_okay=False))
 @_objects_options
+@click.option("--hold", is_flag=True,
+              help="Count a depth only where the grasp also holds with TEMPLATE's own joint torques (the "
+                   "proximal link stays on the object under the distal contact's load; docs/dimensions.md).")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of a table.")
 def eval_cmd(template: str, objects_path: str | None, units: str | None, depth_text: str | None,
-             min_band_mm: float | None, as_json: bool) -> None:
+             min_band_mm: float | None, hold: bool, as_json: bool) -> None:
     """Enveloped count, weighted failures and every object's outcome and depth band for TEMPLATE.
 
     An object counts as enveloped when it envelops over a band of approach depths at least
-    --min-band-mm wide at the stated --depth."""
+    --min-band-mm wide at the stated --depth (the closing geometry; with --hold also the grasp's
+    statics under TEMPLATE's torques, as the pipeline reports a finished design)."""
     design = load_design(template)
     profiles, both, label = design_object_set(design, objects_path, units)
     depth = _depth_option(depth_text, design)
     band = design.objects.min_depth_band_mm if min_band_mm is None else min_band_mm
-    cov = evaluate(design, profiles, both_approaches=both, depth=depth, min_band_mm=band)
+    cov = evaluate(design, profiles, both_approaches=both, depth=depth, min_band_mm=band, hold=hold)
     if as_json:
         click.echo(json.dumps({"template": template, "objects_from": label, **cov.to_json()}, indent=2))
         return
