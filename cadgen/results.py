@@ -102,7 +102,7 @@ class SnapStageResult(JsonRecord):
     design_toml: str
     #: The object set's coverage and the paper / household counts of the final design, with its
     #: own joint torques (a grasp must hold: cadgen/dimensions/hold.py); the dimensions stage's
-    #: are with the template's torques.
+    #: are the closing geometry's alone (what the dims search optimizes).
     objects: dict | None = None
     coverage: dict | None = None
 

@@ -30,7 +30,7 @@ def object_set_blocks(ctx) -> list[Block]:
                     f"the distal contact's load at the final design's joint torques) over a band of approach "
                     f"depths at least {objs['min_depth_band_mm']:g} mm wide; approach depth: {where}. Enveloped: "
                     f"{c1['enveloped']}/{c1['total']} (weight {c1['enveloped_weight']:g}/{c1['total_weight']:g}); "
-                    f"the dimensions search's result with the template's torques: "
+                    f"the dimensions search's result, by the closing geometry alone: "
                     f"{claimed['enveloped']}/{claimed['total']}; the template's dimensions: "
                     f"{c0['enveloped']}/{c0['total']}.")),
     ]
