@@ -195,7 +195,7 @@ def test_cost_figures_match_design_json(first_run):
 def test_summary_coverage_bom_and_actuator_figures(first_run):
     out, _r, _l = first_run
     md, doc = _doc(out)
-    cov = doc["dimensions"]["coverage"]
+    cov = doc["snap"]["coverage"]  # the final design's counts, with its own torques
     a, b, c, d = _one(r"envelops (\d+)/(\d+) objects of the paper's object space and (\d+)/(\d+) household", md)
     assert (int(a), int(b)) == (cov["paper"]["enveloped"], cov["paper"]["total"])
     assert (int(c), int(d)) == (cov["household"]["enveloped"], cov["household"]["total"])
@@ -385,7 +385,8 @@ def test_remaining_verdict_coverage_and_design_figures(first_run):
     assert float(f_envel) == design.model.f_envel_n
     # Coverage: the summary table and the chosen dimensions.
     dim = doc["dimensions"]
-    for label, cov in (("start (template)", dim["coverage_start"]), ("optimized", dim["coverage"])):
+    for label, cov in (("start (template)", dim["coverage_start"]), ("optimized", dim["coverage"]),
+                       ("final design (its own torques)", doc["snap"]["coverage"])):
         p, h = cov["paper"], cov["household"]
         row = (f"| {label} | {p['circles_1mm'][0]}/{p['circles_1mm'][1]} | {p['circle_sizes_10mm'][0]}/"
                f"{p['circle_sizes_10mm'][1]} | {p['rectangles'][0]}/{p['rectangles'][1]} | "
