@@ -26,7 +26,8 @@ from .limits import ROUND_MM, check_limits, check_link_sizes, check_routing_clea
 from .resources import resolve_template
 
 Vec2 = tuple[float, float]
-PoseList = tuple[Vec2, ...]  # (theta1, theta2) pairs, deg
+#: Contact poses (theta1, theta2) deg, each optionally with its distal contact's lever ratio m1 / m2.
+PoseList = tuple[tuple[float, ...], ...]
 
 # --------------------------------------------------------------------------------------------
 # Field helpers: each field carries its unit, its check and a one-line doc in its metadata.
@@ -57,7 +58,7 @@ def _range_pair(lo: float, hi: float) -> Callable[[Vec2], str | None]:
 
 
 def _contact_poses(v: PoseList) -> str | None:
-    for t1, t2 in v:
+    for t1, t2, *_ in v:
         if not (0.0 < t1 < 180.0 and 90.0 - t1 <= t2 <= 180.0):
             return "each pose must be [theta1, theta2] deg with 0 < theta1 < 180 and 90 - theta1 <= theta2 <= 180"
     return None
@@ -174,8 +175,9 @@ class Behaviour:
     envelop_force_margin: float = spec(0.15, check=_between(0.0, 0.9),
                                        doc="the finger must envelop at (1 - this) x model.f_envel_n")
     envelop_poses_deg: PoseList = spec((), check=_contact_poses,
-                                       doc="[theta1, theta2] contact poses of the object set the finger must also "
-                                           "envelop from (the dims stage writes them; [] = the model's poses only)")
+                                       doc="[theta1, theta2] or [theta1, theta2, lever_ratio] contact poses of the object "
+                                           "set the finger must also envelop from, and hold at when the ratio is given "
+                                           "(the dims stage writes them; [] = the model's poses only)")
 
 
 @dataclass(frozen=True)
@@ -530,6 +532,21 @@ def _build(cls: type, table: Mapping[str, Any], section: str, where: str):
     return cls(**values)
 
 
+def _contact_pose(value: Any, dotted: str, where: str) -> tuple[float, ...]:
+    """One contact pose: [theta1, theta2] deg, or [theta1, theta2, lever_ratio] with the distal
+    contact's m1 / m2 (a finite number; cadgen/dimensions/hold.py)."""
+    if isinstance(value, list) and len(value) == 3:
+        pose = _coerce(value[:2], Vec2, dotted, where)
+        ratio = value[2]
+        if isinstance(ratio, bool) or not isinstance(ratio, (int, float)) or not math.isfinite(ratio):
+            raise DesignError(where, dotted, value,
+                              "the third value, the distal contact's lever ratio m1/m2, must be a finite number")
+        return (*pose, float(ratio))
+    if not isinstance(value, list) or len(value) != 2:
+        raise DesignError(where, dotted, value, "each pose must be [theta1, theta2] or [theta1, theta2, lever_ratio]")
+    return _coerce(value, Vec2, dotted, where)
+
+
 def _coerce(value: Any, typ: Any, dotted: str, where: str) -> Any:
     """Check and convert one TOML value to the field's declared type."""
     if typ in (float, "float"):
@@ -565,8 +582,8 @@ def _coerce(value: Any, typ: Any, dotted: str, where: str) -> Any:
         return (float(value[0]), float(value[1]))
     if typ in (PoseList, "PoseList"):
         if not isinstance(value, list):
-            raise DesignError(where, dotted, value, "must be a list of pairs [[theta1, theta2], ...]")
-        return tuple(_coerce(v, Vec2, dotted, where) for v in value)
+            raise DesignError(where, dotted, value, "must be a list of poses [[theta1, theta2(, lever_ratio)], ...]")
+        return tuple(_contact_pose(v, dotted, where) for v in value)
     raise TypeError(f"unsupported field type {typ!r} for {dotted}")
 
 

@@ -254,9 +254,10 @@ class ObjectResult:
     envelops_somewhere: bool = False
     depth_band_mm: tuple[float, float] | None = None
     depth_bands_mm: tuple[tuple[float, float], ...] = ()
-    #: (theta1, theta2) rad of every enveloping sample in the band: first proximal contact and
-    #: the distal contact (what the kinetic search's force margin is held at; not in the JSON).
-    band_poses_rad: tuple[tuple[float, float], ...] = ()
+    #: (theta1, theta2, lever ratio) of every enveloping sample in the band: first proximal
+    #: contact and distal contact (rad), the distal contact's m1 / m2 (:mod:`.hold`); what the
+    #: kinetic search's force margin and hold rule are held at (not in the JSON).
+    band_poses_rad: tuple[tuple[float, float, float], ...] = ()
 
     @property
     def band_width_mm(self) -> float:
@@ -450,7 +451,8 @@ def evaluate(design: Design, profiles, *, both_approaches: bool = False,
             "width" if e >= n else "height", float(sim.theta1[k]), float(sim.theta2[k]),
             bool(sim.prox[k]), bool(sim.dist[k]), rng, float(m), bool(len(success)), band,
             tuple(runs.of(int(e))),
-            tuple(zip(sim.theta1[inside].tolist(), sim.theta2[inside].tolist())) if good else ()))
+            tuple(zip(sim.theta1[inside].tolist(), sim.theta2[inside].tolist(), sim.lever_ratio[inside].tolist()))
+            if good else ()))
     w = prepared.weights
     return Coverage(tuple(results), int(ok.sum()), n, float(w[ok].sum()), float(w.sum()),
                     float(w[~ok].sum()), _margin_term(w, margin), depth, float(min_band_mm))

@@ -32,8 +32,9 @@ by |tau|), positive when the condition holds, that says how far it is from faili
 * ``envelops_set`` (when the design lists contact poses of its object set,
   ``behaviour.envelop_poses_deg``): along each object's flex path, from the parallel pose to its
   distal contact, the enveloping force flexes the distal joint and keeps the proximal link on the
-  object (:mod:`.envelop_set`). Not one of ``CONDITIONS`` (a design without an object set has no
-  such margin); enforced with them.
+  object, and at each contact that carries its lever ratio the grasp holds (tau1 >= ratio x tau2,
+  tau2 >= 0) at that force and at f_envel (:mod:`.envelop_set`). Not one of ``CONDITIONS`` (a
+  design without an object set has no such margin); enforced with them.
 * ``no_snap`` (only enforced when ``behaviour.no_snap_through``): the force that holds a parallel
   pose, f*(theta1) with Q(f*) = 0, rises with theta1 over the whole stroke, so a force-controlled
   motor can hold any opening.
@@ -182,7 +183,7 @@ def behaviour_margins(params, lengths, cfg: CostConfig, open_force_n: float = 0.
     else:
         envelops_set = set_margin(grid_torques(params, lengths, set_grid, mu=cfg.mu, entry=cfg.entry,
                                                open_theta=(ps.open_theta1, ps.open_theta2),
-                                               arm_correction=arm_correction), f_env)
+                                               arm_correction=arm_correction), f_env, set_grid, cfg.f_envel)
 
     # Snap-through: slope of the holding force along the path.
     fstar = holding_force(tq, path)
@@ -296,5 +297,5 @@ def behaviour_report(design: Design, params=None) -> BehaviourReport:
         set_json = {"margin": float(m.envelops_set[0]), "passed": bool(m.envelops_set[0] > 0),
                     "force_n": (1.0 - design.behaviour.envelop_force_margin) * cfg.f_envel,
                     "onset_n": set_onset if np.isfinite(set_onset) else None,
-                    "poses": grid.n_poses, "points": grid.n_points}
+                    "poses": grid.n_poses, "points": grid.n_points, "held_poses": grid.n_held}
     return BehaviourReport(margins, passed, onset, envelop_onset, rest_pose, snap, set_json)

@@ -11,10 +11,30 @@ against 84 deg for a 40 mm circle). For the finger to close on an object with on
 * tau2 > 0: the distal joint keeps flexing towards the object;
 * tau1 > 0: the proximal link stays pressed on the object (a frictionless contact only pushes).
 
-The margin is the worst of min(tau1, tau2) / |tau| over the paths, the same unit margin as the
-other conditions. The poses are ``behaviour.envelop_poses_deg``, a reduced set the dims stage
-writes (:mod:`cadgen.dimensions.envelop_poses`); every path is sampled on one shared theta2 grid,
-nodes at most ``FLEX_STEP_DEG`` apart plus each path's two ends.
+Once the distal link touches too, the grasp must *hold* (:mod:`cadgen.dimensions.hold`): with the
+object fixed and both contacts frictionless, the distal contact's force lambda_d = tau2 / -m2
+loads the proximal joint by lambda_d m1, and the proximal contact still pushes (lambda_p >= 0)
+exactly when
+
+    tau1 - r tau2 >= 0,    r = m1 / m2, the distal contact's lever ratio (geometry),
+
+together with tau2 >= 0 (lambda_d >= 0). ``behaviour.envelop_poses_deg`` lists two kinds of pose:
+
+* a *flex-path pose* ``[theta1, theta2]``: the path conditions above along its flex path;
+* a *holding pose* ``[theta1, theta2, r]``: the hold rule at its contact point, at F and at
+  f_envel (the torques are affine in the tendon force and lambda_p, lambda_d linear in them, so
+  the two ends cover every force between them). Its flex path is the flex-path poses' business
+  (the dims stage's reduction gives every theta1 band one that reaches past all its samples):
+  checking every holding pose's path too cost 2.2 times the grid points on the paper set.
+
+The margin is the worst over the paths of min(tau1, tau2) / |tau| at F and, at the contact points
+of the holding poses, of (tau1 - r tau2) / (|tau1| + |r tau2|) and tau2 / |tau| at F and
+f_envel (the holding margin of :mod:`cadgen.dimensions.hold`, the same sign as lambda_p and
+lambda_d), all in [-1, 1] like the other conditions' margins. The poses are a reduced set the
+dims stage writes (:mod:`cadgen.dimensions.envelop_poses`); every path is sampled on one shared
+theta2 grid, at most ``FLEX_STEP_DEG`` apart, plus its own two ends (a pose's ends are nodes of
+its own path only, so the points grow with the poses, not with their square); a holding pose is
+one point of the grid.
 
 Separable evaluation: the flexor's changes of direction before J1 (entry turn at t0, wrap on
 mandrel 1) and its J1 arm depend on theta1 only; t1 and t2 both sit on the proximal link, so the
@@ -40,12 +60,15 @@ FLEX_STEP_DEG = 6.0
 
 @dataclass(frozen=True)
 class FlexGrid:
-    """The flex paths of the contact poses: ``inside[i, j]`` when theta2 node j lies on pose i's
-    path from the parallel pose to its distal contact (rad)."""
+    """The contact poses on one theta2 grid (rad): ``inside[i, j]`` when theta2 node j lies on
+    flex-path pose i's path from the parallel pose to its distal contact, or is holding pose i's
+    contact; ``ratio[i]`` the pose's lever ratio m1 / m2 (nan: a flex-path pose)."""
 
     theta1: np.ndarray  # (n1,) the poses' proximal contact angles
     theta2: np.ndarray  # (n2,) the shared theta2 nodes, ascending
     inside: np.ndarray  # (n1, n2)
+    ratio: np.ndarray | None = None  # (n1,)
+    contact: np.ndarray | None = None  # (n1,) node index of each pose's distal contact
 
     @property
     def n_poses(self) -> int:
@@ -55,20 +78,48 @@ class FlexGrid:
     def n_points(self) -> int:
         return int(np.count_nonzero(self.inside))
 
+    @property
+    def n_held(self) -> int:
+        """How many poses carry a lever ratio (the hold rule at their contact)."""
+        return 0 if self.ratio is None else int(np.count_nonzero(np.isfinite(self.ratio)))
+
+    def held_points(self) -> tuple[np.ndarray, np.ndarray]:
+        """(k, ratio): positions among the grid's points (``inside``, row-major) of the contacts
+        of the poses with a lever ratio, and those ratios."""
+        if not self.n_held:
+            return np.zeros(0, dtype=int), np.zeros(0)
+        rows = np.flatnonzero(np.isfinite(self.ratio))
+        before = np.concatenate([[0], np.cumsum(np.count_nonzero(self.inside, axis=1))])
+        within = np.cumsum(self.inside, axis=1)[rows, self.contact[rows]] - 1
+        return before[rows] + within, self.ratio[rows]
+
+
+def _pose_rows(poses_deg) -> np.ndarray:
+    """(n, 3) theta1, theta2 deg and lever ratio (nan when a pose has none)."""
+    return np.array([(p[0], p[1], p[2] if len(p) > 2 else np.nan) for p in poses_deg], dtype=float)
+
 
 def flex_grid(poses_deg, *, step_deg: float = FLEX_STEP_DEG) -> FlexGrid | None:
-    """The grid of the contact poses ``[(theta1_c, theta2_c), ...]`` (deg); None when there are none."""
+    """The grid of the contact poses ``[(theta1_c, theta2_c[, lever_ratio]), ...]`` (deg); None when
+    there are none."""
     if not len(poses_deg):
         return None
-    p = np.radians(np.asarray(poses_deg, dtype=float).reshape(-1, 2))
-    t1, t2c = p[:, 0], p[:, 1]
+    rows = _pose_rows(poses_deg)
+    t1, t2c = np.radians(rows[:, 0]), np.radians(rows[:, 1])
+    held = np.isfinite(rows[:, 2])
     start = np.pi / 2 - t1
-    lo, hi = float(start.min()), float(t2c.max())
+    lo, hi = float(np.min(np.where(held, t2c, start))), float(t2c.max())
     count = max(int(math.ceil((hi - lo) / math.radians(step_deg))), 1) + 1
-    nodes = np.unique(np.concatenate([np.linspace(lo, hi, count), start, t2c]))
+    even = np.linspace(lo, hi, count)
+    nodes = np.unique(np.concatenate([even, start[~held], t2c]))
     tol = 1e-12
-    inside = (nodes[None, :] >= start[:, None] - tol) & (nodes[None, :] <= t2c[:, None] + tol)
-    return FlexGrid(t1, nodes, inside)
+    on_even = np.isin(nodes, even)
+    within = (nodes[None, :] >= start[:, None] - tol) & (nodes[None, :] <= t2c[:, None] + tol)
+    ends = (np.abs(nodes[None, :] - start[:, None]) <= tol) | (np.abs(nodes[None, :] - t2c[:, None]) <= tol)
+    contact = np.searchsorted(nodes, t2c - tol)
+    inside = np.where(held[:, None], np.arange(nodes.size)[None, :] == contact[:, None],
+                      within & (on_even[None, :] | ends))
+    return FlexGrid(t1, nodes, inside, rows[:, 2], contact)
 
 
 @dataclass(frozen=True)
@@ -106,10 +157,23 @@ def grid_torques(params, lengths, grid: FlexGrid, *, mu: float, entry, open_thet
     return GridTorques(fric1=(arm1 * cut1)[:, i], fric2=arm2[:, j] * cut2, passive1=passive1, passive2=passive2)
 
 
-def set_margin(tq: GridTorques, force_n: float) -> np.ndarray:
-    """(N,) worst min(tau1, tau2) / |tau| over the flex paths at the tendon force ``force_n``."""
+def set_margin(tq: GridTorques, force_n: float, grid: FlexGrid | None = None,
+               full_force_n: float | None = None) -> np.ndarray:
+    """(N,) worst min(tau1, tau2) / |tau| over the flex paths at the tendon force ``force_n`` and,
+    given the ``grid`` and f_envel (``full_force_n``), the holding margin at the contacts of its
+    poses with a lever ratio at both forces (see the module docstring)."""
     t1, t2 = tq.moving(force_n)
-    return np.min(np.minimum(t1, t2) / np.maximum(np.hypot(t1, t2), 1e-12), axis=1)
+    margin = np.min(np.minimum(t1, t2) / np.maximum(np.hypot(t1, t2), 1e-12), axis=1)
+    if grid is None or not grid.n_held:
+        return margin
+    k, r = grid.held_points()
+    for force in (force_n, force_n if full_force_n is None else full_force_n):
+        a, b = force * tq.fric1[:, k] + tq.passive1[:, k], force * tq.fric2[:, k] + tq.passive2[:, k]
+        rb = r * b
+        lift = (a - rb) / np.maximum(np.abs(a) + np.abs(rb), 1e-12)
+        press = b / np.maximum(np.hypot(a, b), 1e-12)
+        margin = np.minimum(margin, np.min(np.minimum(lift, press), axis=1))
+    return margin
 
 
 def set_onset_n(tq: GridTorques) -> np.ndarray:
