@@ -258,6 +258,8 @@ class ObjectResult:
     #: contact and distal contact (rad), the distal contact's m1 / m2 (:mod:`.hold`); what the
     #: kinetic search's force margin and hold rule are held at (not in the JSON).
     band_poses_rad: tuple[tuple[float, float, float], ...] = ()
+    #: The depth (mm) of each of those samples, ascending.
+    band_depths_mm: tuple[float, ...] = ()
 
     @property
     def band_width_mm(self) -> float:
@@ -452,7 +454,8 @@ def evaluate(design: Design, profiles, *, both_approaches: bool = False,
             bool(sim.prox[k]), bool(sim.dist[k]), rng, float(m), bool(len(success)), band,
             tuple(runs.of(int(e))),
             tuple(zip(sim.theta1[inside].tolist(), sim.theta2[inside].tolist(), sim.lever_ratio[inside].tolist()))
-            if good else ()))
+            if good else (),
+            tuple(sim.depth_mm[inside].tolist()) if good else ()))
     w = prepared.weights
     return Coverage(tuple(results), int(ok.sum()), n, float(w[ok].sum()), float(w.sum()),
                     float(w[~ok].sum()), _margin_term(w, margin), depth, float(min_band_mm))
