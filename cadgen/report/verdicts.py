@@ -202,6 +202,9 @@ def set_verdict(design: Design, b: dict, sim) -> Verdict:
         model = (f"margin {es['margin']:+.3f} at (1 − {margin:g}) × f_envel = {force:g} N along the distal's flex "
                  f"to the contacts of {es['poses']} contact poses of the set ({es['points']} points); "
                  f"the distal flexes onto every one above {onset}")
+        if es.get("held_poses"):
+            model += (f"; at {es['held_poses']} of them the grasp holds there and at f_envel "
+                      f"(τ1 ≥ (m1/m2) τ2: the proximal link stays on the object)")
         model_ok = es["passed"]
     if not checks["runs"]:
         return Verdict(SET_CHECK, "not run", model, "no object of the set is enveloped")
