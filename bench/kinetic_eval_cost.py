@@ -56,7 +56,8 @@ def main() -> None:
            "objective_ms": round(1e3 * best["objective"], 1), "violation_ms": round(1e3 * best["violation"], 1),
            "total_ms": round(1e3 * sum(best.values()), 1)}
     print(f"{out['poses']} contact poses ({out['held_poses']} holding, {out['points']} points): "
-          f"{out['total_ms']} ms CPU per {DESIGNS} designs (objective {out['objective_ms']}, violation {out['violation_ms']})")
+          f"{out['total_ms']} ms CPU per {DESIGNS} designs "
+          f"(objective {out['objective_ms']}, violation {out['violation_ms']})")
     print(json.dumps(out))
 
 

@@ -175,9 +175,9 @@ class Behaviour:
     envelop_force_margin: float = spec(0.15, check=_between(0.0, 0.9),
                                        doc="the finger must envelop at (1 - this) x model.f_envel_n")
     envelop_poses_deg: PoseList = spec((), check=_contact_poses,
-                                       doc="[theta1, theta2] or [theta1, theta2, lever_ratio] contact poses of the object "
-                                           "set the finger must also envelop from, and hold at when the ratio is given "
-                                           "(the dims stage writes them; [] = the model's poses only)")
+                                       doc="[theta1, theta2] or [theta1, theta2, lever_ratio] contact poses of the "
+                                           "object set the finger must also envelop from, and hold at when the ratio "
+                                           "is given (the dims stage writes them; [] = the model's poses only)")
 
 
 @dataclass(frozen=True)

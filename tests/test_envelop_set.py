@@ -243,7 +243,8 @@ def test_holding_torques_are_the_direct_torques_at_the_contacts():
     g = grid_torques(P, design_lengths(d), grid, **kw)
     k, ratio = grid.held_points()
     np.testing.assert_array_equal(ratio, [10.463, 3.5, 12.6])
-    direct = joint_torques(P, design_lengths(d), np.radians([47.46, 60.2, 70.1]), np.radians([116.53, 45.1, 93.2]), **kw)
+    direct = joint_torques(P, design_lengths(d), np.radians([47.46, 60.2, 70.1]), np.radians([116.53, 45.1, 93.2]),
+                           **kw)
     for name in ("fric1", "fric2", "passive1", "passive2"):
         np.testing.assert_allclose(getattr(g, name)[:, k], getattr(direct, name), rtol=0, atol=1e-9)
     # A holding pose is one point: its path is the flex-path poses' business.

@@ -25,7 +25,9 @@ together with tau2 >= 0 (lambda_d >= 0). ``behaviour.envelop_poses_deg`` lists t
   f_envel (the torques are affine in the tendon force and lambda_p, lambda_d linear in them, so
   the two ends cover every force between them). Its flex path is the flex-path poses' business
   (the dims stage's reduction gives every theta1 band one that reaches past all its samples):
-  checking every holding pose's path too cost 2.2 times the grid points on the paper set.
+  checking every holding pose's path too cost 3 times the grid points on the paper set (604
+  against 199 with 38 holding poses). The path condition min(tau1, tau2) > 0 at F is taken at
+  every point of the grid, a holding pose's contact among them.
 
 The margin is the worst over the paths of min(tau1, tau2) / |tau| at F and, at the contact points
 of the holding poses, of (tau1 - r tau2) / (|tau1| + |r tau2|) and tau2 / |tau| at F and
