@@ -92,7 +92,11 @@ class RowPool:
             try:
                 for _ in range(self.workers - 1):
                     here, there = ctx.Pipe(duplex=True)
-                    proc = ctx.Process(target=_row_helper_main, args=(self.fn, there), daemon=True)
+                    # The helper closes every pipe end of this process it inherited by the fork
+                    # (its own pipe's and the earlier helpers'): else, once this process dies
+                    # (SIGKILL), its pipe still has a writer and the helper waits for ever.
+                    ours = [here, *(c for _p, c in self._helpers)]
+                    proc = ctx.Process(target=_row_helper_main, args=(self.fn, there, ours), daemon=True)
                     proc.start()
                     there.close()
                     self._helpers.append((proc, here))
@@ -149,9 +153,13 @@ class RowPool:
                      for k in range(len(results[0])))
 
 
-def _row_helper_main(fn: Callable, conn) -> None:
+def _row_helper_main(fn: Callable, conn, inherited: Sequence = ()) -> None:
     """A RowPool helper: evaluate each chunk that arrives and send (True, result) or (False,
-    error) back, until None (or the pipe's end) arrives."""
+    error) back, until None (or the pipe's end: the parent closed it or died) arrives.
+    ``inherited`` are the parent's pipe ends this fork copied; closed first, so that the parent's
+    death is seen as the pipe's end."""
+    for end in inherited:
+        end.close()
     _worker_init()
     while True:
         try:

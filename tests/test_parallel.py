@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
 import time
 
 import numpy as np
@@ -35,6 +37,42 @@ def test_row_pool_matches_serial_evaluation():
         a, b = one(X), two(X)
     for u, v in zip(a, b):
         assert np.array_equal(u, v)
+
+
+_POOL_THEN_WAIT = """
+import sys, time
+import numpy as np
+from cadgen.parallel import RowPool
+with RowPool(lambda X: (X.sum(axis=1),), workers=3) as pool:
+    pool(np.ones((64, 2)))
+    print(*(proc.pid for proc, _conn in pool._helpers), flush=True)
+    time.sleep(60)
+"""
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split(") ")[1][0] != "Z"  # a zombie has ended
+    except FileNotFoundError:
+        return False
+
+
+def test_row_pool_helpers_end_when_their_parent_is_killed():
+    """A search killed with SIGKILL (the resume test does it) must not leave its row helpers
+    behind: each one sees its pipe end once the parent is gone, which needs the helper to have
+    closed the parent's ends it inherited by the fork (its own and the earlier helpers')."""
+    proc = subprocess.Popen([sys.executable, "-c", _POOL_THEN_WAIT], stdout=subprocess.PIPE, text=True)
+    try:
+        helpers = [int(p) for p in proc.stdout.readline().split()]
+        assert len(helpers) == 2 and all(_alive(p) for p in helpers)
+    finally:
+        proc.kill()
+        proc.wait()
+    deadline = time.monotonic() + 10.0
+    while any(_alive(p) for p in helpers) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not any(_alive(p) for p in helpers)
 
 
 def test_kinetic_search_is_byte_identical_on_one_and_two_workers():
