@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 import click
 
 from ..dimensions.meshes import UNITS_MM
@@ -35,10 +37,13 @@ from .options import Finite, force_option
 def command(template: str, out_dir: str, budget_s: float, seed: int, objects_path: str | None,
             units: str | None, allow_unbuildable: bool, prices_path: str | None, force: bool) -> None:
     """Design TEMPLATE end to end: dimensions, kinetics, catalog springs, simulation, parts, BOM, report."""
+    start = time.perf_counter()
     records = run_pipeline(template, out_dir, budget_s=budget_s, seed=seed, reporter=StageReporter(),
                            allow_unbuildable=allow_unbuildable, prices=prices_path, force=force,
                            objects=objects_path, units=units)
-    total = sum(r.seconds for r in records)
+    # The elapsed time: not the sum of the stages' own, which counts the background stage
+    # (it runs beside the others) twice.
+    total = time.perf_counter() - start
     reused = [r.name for r in records if r.reused]
     click.echo(f"wrote {out_dir}/ in {total:.1f} s ({len(STAGES)} stages"
                + (f", reused: {', '.join(reused)}" if reused else "") + f"); open {out_dir}/report.html")
