@@ -52,20 +52,26 @@ from cadgen.kinetics.travel import THETA1_MAX_DEG, THETA2_MAX_DEG, THETA2_MIN_DE
 MIN_BAND_MM = 10.0
 EDGE_STEP_MM = 0.2
 CIRCLE_POINTS = 720
+# The hold's contact normals come from a finer outline of curved objects: a chord of the 720-point
+# circle turns its normal by up to 0.25 deg, enough to flip a grasp whose proximal contact force
+# is 0.3 % of the distal one (circle 89 at its band bottom on make gripper's design: -0.0099 N at
+# 720 points, >= 0 at 2880 and 11520).
+HOLD_OUTLINE_FACTOR = 16
 DEPTH_STEP_MM = 2.0
 COARSE_DEG, FINE_DEG = 0.25, 0.005
 
 
-def outline(obj: dict) -> np.ndarray:
+def outline(obj: dict, circle_points: int = CIRCLE_POINTS) -> np.ndarray:
     """Boundary points (P, 2) about the centre of an object as the coverage JSON describes it,
-    turned when it was approached along its width."""
+    turned when it was approached along its width; curved outlines with ``circle_points`` points
+    (an ellipse four times as many)."""
     w, h = obj["width_mm"], obj["height_mm"]
     shape = obj["shape"]
     if shape == "circle":
-        t = np.linspace(0, 2 * math.pi, CIRCLE_POINTS, endpoint=False)
+        t = np.linspace(0, 2 * math.pi, circle_points, endpoint=False)
         pts = np.stack([w / 2 * np.cos(t), w / 2 * np.sin(t)], axis=1)
     elif shape == "ellipse":
-        t = np.linspace(0, 2 * math.pi, 4 * CIRCLE_POINTS, endpoint=False)
+        t = np.linspace(0, 2 * math.pi, 4 * circle_points, endpoint=False)
         pts = np.stack([w / 2 * np.cos(t), h / 2 * np.sin(t)], axis=1)
     else:
         if shape == "rectangle":
@@ -162,9 +168,11 @@ def _torques(design, t1: float, t2: float):
     return [tuple(float(np.ravel(v)[0]) for v in tq.moving(f)) for f in _check_forces(design)]
 
 
-def envelops(dims, theta_open: float, pts: np.ndarray, depth_mm: float, design=None) -> tuple[bool, str]:
+def envelops(dims, theta_open: float, pts: np.ndarray, depth_mm: float, design=None,
+             hold_pts: np.ndarray | None = None) -> tuple[bool, str]:
     """Brute-force closing of the right finger on the object with its lowest point depth_mm
-    above the palm face; with ``design``, the grasp must also hold under its torques."""
+    above the palm face; with ``design``, the grasp must also hold under its torques, its contact
+    normals taken from ``hold_pts`` (the same outline, finer; default ``pts``)."""
     L0, w0, L1, w1, L2, w2 = dims
     obj = pts + [0.0, w0 / 2 - pts[:, 1].min() + depth_mm]
     a = L0 / 2
@@ -209,8 +217,9 @@ def envelops(dims, theta_open: float, pts: np.ndarray, depth_mm: float, design=N
     if design is None:
         return True, "enveloped"
     tx, ty = jx + L2 * math.cos(p_dist), jy + L2 * math.sin(p_dist)
-    prox_c = _nearest(obj, a, 0.0, jx, jy)
-    dist_c = _nearest(obj, jx, jy, tx, ty)
+    fine = obj if hold_pts is None else hold_pts + [0.0, w0 / 2 - hold_pts[:, 1].min() + depth_mm]
+    prox_c = _nearest(fine, a, 0.0, jx, jy)
+    dist_c = _nearest(fine, jx, jy, tx, ty)
     return holds(design, _torques(design, t_prox, p_dist - t_prox), np.array([a, 0.0]), np.array([jx, jy]),
                  prox_c, dist_c)
 
@@ -228,8 +237,9 @@ def check(design, coverage: dict) -> dict:
             failures.append({"name": o["name"], "reason": f"reported band {hi - lo:.2f} mm < {MIN_BAND_MM:g}"})
             continue
         pts = outline(o)
+        fine = outline(o, HOLD_OUTLINE_FACTOR * CIRCLE_POINTS) if o["shape"] in ("circle", "ellipse") else pts
         for depth in [*np.arange(lo, hi, DEPTH_STEP_MM), hi]:
-            ok, why = envelops(dims, theta_open, pts, float(depth), design)
+            ok, why = envelops(dims, theta_open, pts, float(depth), design, hold_pts=fine)
             if not ok:
                 failures.append({"name": o["name"], "depth_mm": round(float(depth), 3), "reason": why})
     return {"checked": checked, "failures": failures}

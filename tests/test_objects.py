@@ -268,3 +268,29 @@ def test_independent_check_agrees_with_the_coverage():
     dims, theta = design.dimension_vector(), math.radians(design.model.fingertip_theta1_deg[0])
     assert not mod.envelops(dims, theta, pts, 2.1)[0] and mod.envelops(dims, theta, pts, 2.5)[0]
     assert mod.envelops(dims, theta, pts, 11.3)[0] and not mod.envelops(dims, theta, pts, 11.7)[0]
+
+
+def test_independent_checks_hold_normals_on_a_circle_are_radial():
+    """The hold's contact normal on a circle comes from the finer outline: where a link's end (a
+    fingertip) touches, the normal is the nearest edge's, within 0.02 deg of the true (radial)
+    one, where the 720-point cloud's chords are up to 0.25 deg off (enough to flip a grasp at the
+    rule's boundary)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("envelop_check", ROOT / "bench" / "envelop_check.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    obj = {"shape": "circle", "width_mm": 89.0, "height_mm": 89.0, "approach": "height"}
+    coarse = mod.outline(obj)
+    fine = mod.outline(obj, mod.HOLD_OUTLINE_FACTOR * mod.CIRCLE_POINTS)
+    worst = {}
+    for name, pts in (("coarse", coarse), ("fine", fine)):
+        errors = []
+        for phi in np.radians(np.arange(0.13, 90.0, 1.7)):  # a link ending 0.3 mm off at angle phi
+            n = np.array([math.cos(phi), math.sin(phi)])
+            end = (44.5 + 0.3) * n
+            start = end + 20.0 * (0.5 * n + math.sqrt(0.75) * np.array([-n[1], n[0]]))  # leaving outward
+            _point, normal = mod._nearest(pts, *start, *end)
+            errors.append(math.degrees(math.acos(min(1.0, float(normal @ n)))))
+        worst[name] = max(errors)
+    assert worst["fine"] < 0.02 < 0.1 < worst["coarse"] <= 0.25 + 1e-9
