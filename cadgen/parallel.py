@@ -153,6 +153,15 @@ class RowPool:
                      for k in range(len(results[0])))
 
 
+def _send(conn, message: tuple, what: str) -> None:
+    """Send a helper's (ok, payload) to its parent; a payload that does not pickle becomes an
+    error that says what could not be sent, so the parent raises instead of waiting."""
+    try:
+        conn.send(message)
+    except Exception as exc:  # an unpicklable result or error
+        conn.send((False, RuntimeError(f"{what} could not be sent: {exc!r}")))
+
+
 def _row_helper_main(fn: Callable, conn, inherited: Sequence = ()) -> None:
     """A RowPool helper: evaluate each chunk that arrives and send (True, result) or (False,
     error) back, until None (or the pipe's end: the parent closed it or died) arrives.
@@ -172,10 +181,7 @@ def _row_helper_main(fn: Callable, conn, inherited: Sequence = ()) -> None:
             message = (True, fn(X))
         except Exception as exc:  # handed to the parent, which raises it
             message = (False, exc)
-        try:
-            conn.send(message)
-        except Exception as exc:  # an unpicklable result or error: say what it was
-            conn.send((False, RuntimeError(f"a row chunk's result could not be sent: {exc!r}")))
+        _send(conn, message, "a row chunk's result")
 
 
 def map_ordered(fn: Callable, jobs: Sequence, workers: int | None = None) -> list:
@@ -335,8 +341,5 @@ def _background_main(jobs: list, conn) -> None:
         message = (True, out)
     except Exception as exc:  # handed to the parent, which raises it
         message = (False, exc)
-    try:
-        conn.send(message)
-    except Exception as exc:  # an unpicklable result or error: say what it was
-        conn.send((False, RuntimeError(f"background job result could not be sent: {exc!r}")))
+    _send(conn, message, "background job result")
     conn.close()
