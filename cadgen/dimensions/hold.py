@@ -40,6 +40,7 @@ import numpy as np
 
 from ..design import Design
 from ..kinetics.cost import CostConfig, design_lengths
+from ..kinetics.envelop_set import holding_margin
 from ..kinetics.torques import joint_torques
 
 
@@ -67,9 +68,7 @@ def hold_margin(design: Design, theta1, theta2, lever_ratio) -> np.ndarray:
     worst = np.ones(t1.size)
     for force in hold_forces_n(design):
         a, b = (np.ravel(v) for v in tq.moving(force))
-        lift = (a - rr * b) / np.maximum(np.abs(a) + np.abs(rr * b), 1e-12)
-        press = b / np.maximum(np.hypot(a, b), 1e-12)
-        worst = np.minimum(worst, np.minimum(lift, press))
+        worst = np.minimum(worst, holding_margin(a, b, rr))
     return np.where(finite, worst, -1.0)
 
 

@@ -171,11 +171,18 @@ def set_margin(tq: GridTorques, force_n: float, grid: FlexGrid | None = None,
     k, r = grid.held_points()
     for force in (force_n, force_n if full_force_n is None else full_force_n):
         a, b = force * tq.fric1[:, k] + tq.passive1[:, k], force * tq.fric2[:, k] + tq.passive2[:, k]
-        rb = r * b
-        lift = (a - rb) / np.maximum(np.abs(a) + np.abs(rb), 1e-12)
-        press = b / np.maximum(np.hypot(a, b), 1e-12)
-        margin = np.minimum(margin, np.min(np.minimum(lift, press), axis=1))
+        margin = np.minimum(margin, np.min(holding_margin(a, b, r), axis=1))
     return margin
+
+
+def holding_margin(tau1, tau2, ratio) -> np.ndarray:
+    """The grasp-holds margin at a contact with lever ratio ``ratio`` (module docstring): the
+    worse of (tau1 - r tau2) / (|tau1| + |r tau2|), the sign of the proximal contact's force, and
+    tau2 / |tau|, the sign of the distal's; in [-1, 1]. Shapes broadcast."""
+    rb = ratio * tau2
+    lift = (tau1 - rb) / np.maximum(np.abs(tau1) + np.abs(rb), 1e-12)
+    press = tau2 / np.maximum(np.hypot(tau1, tau2), 1e-12)
+    return np.minimum(lift, press)
 
 
 def set_onset_n(tq: GridTorques) -> np.ndarray:

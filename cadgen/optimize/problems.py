@@ -39,7 +39,7 @@ from ..kinetics.behaviour import (BehaviourPoses, behaviour_pose_angles, behavio
 from ..kinetics.envelop_set import FlexGrid
 from ..kinetics.cost import CostConfig, cost, cost_terms, design_lengths
 from ..kinetics.spans import exit_violation, free_spans, joint_samples, post_gap_violation, turns_of
-from ..kinetics.torques import flexor_path, routing_points
+from ..kinetics.torques import FlexorPath, flexor_path, routing_points
 from .engine import Problem
 
 MIN_POINT_GAP_MM = 3.0
@@ -177,11 +177,12 @@ def kinetic_violation(params: np.ndarray, design: Design, cfg: CostConfig | None
 
 def total_violation(params: np.ndarray, design: Design, cfg: CostConfig,
                     set_grid: FlexGrid | None = None, *, samples=None,
-                    poses: BehaviourPoses | None = None) -> np.ndarray:
+                    poses: BehaviourPoses | None = None, flexor: FlexorPath | None = None) -> np.ndarray:
     """Fabrication rules plus, when the template requires them, the behaviour conditions
     (``set_grid``: the design's :func:`~cadgen.kinetics.behaviour.design_set_grid`, computed here
     when not given; ``samples``: :func:`exit_samples`, ``poses``:
-    :func:`~cadgen.kinetics.behaviour.behaviour_poses`, both computed here when not given)."""
+    :func:`~cadgen.kinetics.behaviour.behaviour_poses`, both computed here when not given;
+    ``flexor``: the rows' flexor path at those poses, when the caller has it)."""
     v = kinetic_violation(params, design, cfg, samples=samples)
     b = design.behaviour
     if b.require:
@@ -189,7 +190,7 @@ def total_violation(params: np.ndarray, design: Design, cfg: CostConfig,
         v = v + behaviour_violation(params, design_lengths(design), cfg, min_margin=b.min_margin,
                                     no_snap_through=b.no_snap_through, open_force_n=b.open_force_n,
                                     envelop_force_margin=b.envelop_force_margin, set_grid=grid,
-                                    poses=poses)
+                                    poses=poses, flexor=flexor)
     return v
 
 
@@ -198,7 +199,6 @@ def _shared_flexor_evaluation(design: Design, cfg: CostConfig, full, *, grid, sa
     (the two halves of what objective and violation compute apart), value for value the same."""
     ps = cfg.poses
     lengths = design_lengths(design)
-    b = design.behaviour
     n_cost = ps.theta1.size
     th1, th2 = behaviour_pose_angles(poses)
     th1, th2 = np.concatenate([ps.theta1, th1]), np.concatenate([ps.theta2, th2])
@@ -209,11 +209,8 @@ def _shared_flexor_evaluation(design: Design, cfg: CostConfig, full, *, grid, sa
                            length=False)
         terms = cost_terms(P, lengths, cfg, path=path.columns(slice(0, n_cost)))
         s = np.sqrt(np.sum(terms * terms, axis=1))
-        v = kinetic_violation(P, design, cfg, samples=samples)
-        v = v + behaviour_violation(P, lengths, cfg, min_margin=b.min_margin, no_snap_through=b.no_snap_through,
-                                    open_force_n=b.open_force_n, envelop_force_margin=b.envelop_force_margin,
-                                    set_grid=grid, poses=poses, flexor=path.columns(slice(n_cost, None)))
-        return s, v
+        return s, total_violation(P, design, cfg, grid, samples=samples, poses=poses,
+                                  flexor=path.columns(slice(n_cost, None)))
 
     return evaluate
 
