@@ -278,9 +278,13 @@ class Background:
     :func:`default_workers`; with a single worker (or inside a worker) they run at once, here.
     The process is a plain fork with a pipe (no pool): a pool's helper threads, alive while this
     process forks other workers, can leave those workers a lock that is never released. Use as a
-    context manager, so that an error or an interrupt stops the process."""
+    context manager, so that an error or an interrupt stops the process.
 
-    def __init__(self, jobs: Sequence[Callable], workers: int | None = None):
+    ``nice`` (> 0) lowers the process's scheduling priority: work nothing waits for yet (the
+    pictures only the report shows) then takes a core only when the pipeline's own processes
+    leave it idle, instead of halving a search's share of the two cores."""
+
+    def __init__(self, jobs: Sequence[Callable], workers: int | None = None, *, nice: int = 0):
         self._jobs = list(jobs)
         workers = default_workers() if workers is None else max(int(workers), 1)
         self._proc = self._conn = None
@@ -293,7 +297,7 @@ class Background:
             return
         ctx = mp.get_context("fork")
         self._conn, child = ctx.Pipe(duplex=False)
-        self._proc = ctx.Process(target=_background_main, args=(self._jobs, child), daemon=True)
+        self._proc = ctx.Process(target=_background_main, args=(self._jobs, child, nice), daemon=True)
         self._proc.start()
         child.close()
 
@@ -328,10 +332,12 @@ class Background:
             self._proc = self._conn = None
 
 
-def _background_main(jobs: list, conn) -> None:
+def _background_main(jobs: list, conn, nice: int = 0) -> None:
     """A Background's process: run the jobs in order, send (True, [(result, end, cpu)]) or
-    (False, the first error)."""
+    (False, the first error). ``nice`` > 0 lowers its priority (os.nice)."""
     _worker_init()
+    if nice > 0:
+        os.nice(nice)
     try:
         out = []
         for job in jobs:

@@ -51,6 +51,9 @@ from .simulate.plots import plot_angles, plot_frames
 from .simulate.quasistatic import checks_from, simulate
 
 HOUSEHOLD_CSV = data_path("objects", "household.csv")
+#: Niceness of the workers drawing pictures in the background (ctx.drawing): nothing but the
+#: report (and, for memory, verify) waits for them, so they run on what the stages leave idle.
+DRAWING_NICE = 10
 SIM_OBJECTS = ("circle:60", "circle:70")
 
 
@@ -190,7 +193,8 @@ class DimensionsStage(_DesignStage):
         # Only the report shows the coverage maps: they are drawn in the background, beside the
         # summaries and the stages after this one (ctx.drawing, joined before the report).
         ctx.drawing.append(Background([partial(plot_coverage, design, ctx.out / "img" / "coverage.png", house),
-                                       partial(plot_coverage, start, ctx.out / "img" / "coverage-start.png", house)]))
+                                       partial(plot_coverage, start, ctx.out / "img" / "coverage-start.png", house)],
+                                      nice=DRAWING_NICE))
         coverage_start, coverage = run_jobs([partial(_coverage_summary, start), partial(_coverage_summary, design)])
         names = ("L0", "w0", "L1", "w1", "L2", "w2")
         record = DimensionsResult(
@@ -359,7 +363,7 @@ class BuildStage(_NothingToRestore):
         # files (which need no gate result either) are done on the others. The pipeline waits for
         # the pictures (ctx.drawing) only before verify and the report.
         renders = render_jobs(design, assembly, ctx.out)
-        ctx.drawing.append(Background(list(renders.values())))
+        ctx.drawing.append(Background(list(renders.values()), nice=DRAWING_NICE))
         checks = Gate(design, assembly)
         printables, *outcomes = run_jobs([partial(write_printables, design, assembly, ctx.out), *checks.jobs])
         summary = write_build_files(design, assembly, ctx.out, checks.summary(outcomes), renders=list(renders),

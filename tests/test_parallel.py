@@ -112,6 +112,16 @@ def test_background_jobs_run_beside_this_process_and_keep_their_order():
     assert bg.wall_s > 0 and bg.cpu_s > 0
 
 
+def test_a_nice_background_runs_at_lower_priority_and_this_process_keeps_its_own():
+    """Background(nice=N) lowers only its worker's priority by N (pictures nothing waits for
+    must not take a core from the searches); this process's niceness is unchanged."""
+    before = os.nice(0)
+    with Background([lambda: os.nice(0)], workers=2, nice=5) as bg:
+        (worker,) = bg.results()
+    assert worker == min(before + 5, 19)
+    assert os.nice(0) == before
+
+
 def test_a_users_error_in_a_worker_arrives_whole():
     """A CadgenError raised by a worker's job (a failing gate check, say) reaches this process
     with its message and type."""
