@@ -41,7 +41,7 @@ from .parallel import Background, run_jobs
 from .parts import assemble, layout_room, with_buildable_bounds, with_buildable_palm
 from .parts.buildable import require_buildable
 from .parts.snap import snap_design
-from .report.write import write_report
+from .report.write import design_figure_jobs, write_report
 from .resources import data_path
 from .results import (BomResult, BuildResult, DimensionsResult, JsonRecord, KineticsResult, ReportResult,
                       SimulateResult, SnapStageResult, VerifyStageResult, final_set_coverage)
@@ -248,6 +248,11 @@ class SnapStage(_DesignStage):
         # and the S reported here are for the rounded design.
         design = manufacturing_rounded(snap.after)
         ctx.designs["snap"] = design
+        # The report's figures of the design alone need nothing more: drawn in the background
+        # beside the rest of this stage and the build, instead of at the end of the pipeline.
+        (ctx.out / "img").mkdir(exist_ok=True)
+        figures = design_figure_jobs(design, ctx.out)
+        ctx.drawing.append(Background(list(figures.values()), nice=DRAWING_NICE))
         snap_report = {**snap.report, "S_before_rounding": round(float(_terms(snap.after)["S"]), 9)}
         p = design.parts
         window = closing_force_window(design)
@@ -260,7 +265,7 @@ class SnapStage(_DesignStage):
             report=json.loads(json.dumps(snap_report, default=float)), design_toml=design.to_toml(),
             objects=_set_coverage(design, ctx.object_set, hold=True).to_json(),
             coverage=_coverage_summary(design, hold=True))
-        return record, []
+        return record, sorted(figures)
 
     def summary(self, r: SnapStageResult) -> str:
         return (f"springs {r.parts['proximal_spring']}, {r.parts['distal_spring']}, "

@@ -10,6 +10,8 @@ must resolve in the finished output folder; images are checked here, links by th
 from __future__ import annotations
 
 from functools import partial
+from pathlib import Path
+from typing import Callable
 
 from .. import atomic
 from ..parallel import run_jobs
@@ -56,17 +58,27 @@ def report_blocks(ctx) -> list[Block]:
     return blocks
 
 
+def design_figure_jobs(design, out: Path) -> dict[str, Callable[[], None]]:
+    """The report's figures that show the final design alone (torque directions, the finger
+    sketch): file (relative to ``out``) -> the job that draws it. Nothing but the design goes
+    into them, so the pipeline draws them in the background as soon as the snap stage has
+    fixed the design (:class:`cadgen.stages.SnapStage`), not at the end."""
+    img = out / "img"
+    return {"img/torque-enveloping.png": partial(plot_torque_ratios, design, None, img / "torque-enveloping.png"),
+            "img/torque-fingertip.png": partial(plot_torque_ratios, design, img / "torque-fingertip.png", None),
+            "img/finger-sketch.png": partial(draw_finger_sketch, design, img / "finger-sketch.png")}
+
+
 def write_report(ctx) -> list[str]:
-    """Write report.md, report.html, the report's own figures and the 3D viewer; return the
-    files (relative to the output folder)."""
+    """Write report.md, report.html, the report's own figures (those of
+    :func:`design_figure_jobs` not drawn yet) and the 3D viewer; return the files (relative to
+    the output folder)."""
     design = ctx.designs["snap"]
-    img = ctx.out / "img"
-    img.mkdir(exist_ok=True)
+    (ctx.out / "img").mkdir(exist_ok=True)
+    figures = design_figure_jobs(design, ctx.out)
     # The figures are independent of each other: drawn on the workers.
-    run_jobs([partial(plot_torque_ratios, design, None, img / "torque-enveloping.png"),
-              partial(plot_torque_ratios, design, img / "torque-fingertip.png", None),
-              partial(draw_finger_sketch, design, img / "finger-sketch.png")])
-    files = ["img/torque-fingertip.png", "img/torque-enveloping.png", "img/finger-sketch.png"]
+    run_jobs([job for rel, job in figures.items() if not (ctx.out / rel).is_file()])
+    files = sorted(figures)
     glbs = glb_files(ctx.results["build"].files)
     if glbs:
         files += write_viewer(ctx.out, glbs, s.pose_labels(ctx))
