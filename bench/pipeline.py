@@ -8,6 +8,10 @@ and the peak memory (``peak_rss_mb``: the largest resident set of this process a
 worker; ``peak_pss_total_mb``: the largest sum over this process and all its workers at one
 moment, shared pages counted once, sampled every 0.1 s; ``pss_at_peak_mb``: this process's and
 the largest worker's share of that sum at that moment).
+``idle_core_s`` is the core-seconds the pipeline's processes left unused (cores x wall minus
+their CPU, from the same 0.1 s samples), ``idle_core_s_by_stage`` the same within each stage's
+window: where one core waits for the other. On a shared machine it also counts what the other
+jobs took.
 
 The machine may be shared, so the run also times a fixed CPU reference in the same run, before
 and after the pipeline: ``reference_s``, one fixed single-threaded workload (sorting,
@@ -90,11 +94,28 @@ def _tree(pid: int) -> list[int]:
     return out
 
 
+_TICK_S = 1.0 / os.sysconf("SC_CLK_TCK")
+
+
+def _cpu_of(pid: int) -> float | None:
+    """User + system CPU seconds of one process so far (None if it has ended)."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            fields = f.read().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) * _TICK_S
+    except (OSError, IndexError, ValueError):
+        return None
+
+
 def _sample_pss(root: int, stop, conn) -> None:
     """Sum the proportional set size (PSS: shared pages split between their users) of ``root``
-    and its descendants every 0.1 s until ``stop`` is set; send the peak sum (MB) and, at that
-    instant, the PSS of ``root`` and of its largest descendant. Linux only."""
+    and its descendants every 0.1 s until ``stop`` is set; send the peak sum (MB), at that
+    instant the PSS of ``root`` and of its largest descendant, and the CPU timeline: (time,
+    CPU seconds the tree has used since the first sample) per sample. A process that ended
+    between two samples loses the CPU it used since its last sample. Linux only."""
     me, peak = os.getpid(), (0.0, 0.0, 0.0)
+    last_cpu: dict[int, float] = {}
+    used, timeline = 0.0, []
     while not stop.is_set():
         sizes = {}
         for pid in _tree(root):
@@ -105,11 +126,26 @@ def _sample_pss(root: int, stop, conn) -> None:
                     sizes[pid] = sum(int(line.split()[1]) for line in f if line.startswith("Pss:")) / 1024
             except OSError:
                 pass
+            c = _cpu_of(pid)
+            if c is not None:
+                used += c - last_cpu.get(pid, c if not timeline else 0.0)
+                last_cpu[pid] = c
+        timeline.append((time.perf_counter(), used))
         total = sum(sizes.values())
         if total > peak[0]:
             peak = (total, sizes.get(root, 0.0), max([v for p, v in sizes.items() if p != root], default=0.0))
         stop.wait(0.1)
-    conn.send(peak)
+    conn.send((*peak, timeline))
+
+
+def idle_core_s(timeline: list[tuple[float, float]], t0: float, t1: float, cores: int) -> float:
+    """Core-seconds the pipeline's processes left unused between ``t0`` and ``t1``: cores x
+    wall minus the CPU the process tree used (from the sampler's timeline)."""
+    inside = [(t, c) for t, c in timeline if t0 <= t <= t1]
+    if len(inside) < 2:
+        return 0.0
+    (ta, ca), (tb, cb) = inside[0], inside[-1]
+    return max(cores * (tb - ta) - (cb - ca), 0.0)
 
 
 def main() -> None:
@@ -122,18 +158,21 @@ def main() -> None:
     load_before = os.getloadavg()
     ref_before = reference_s()
     timings: dict[str, dict] = {}
+    windows: dict[str, tuple[float, float]] = {}  # stage -> (start, end), perf_counter
 
     class Timer:
         """The pipeline's stage reporter: wall and CPU time of each stage, start to end."""
 
         def start(self, _i: int, _n: int, stage: str) -> None:
             self.stage, self.w0, self.c0 = stage, time.perf_counter(), cpu_s()
+            windows[stage] = (self.w0, self.w0)
 
         def end(self, line: str) -> None:
             if line.split()[1] != self.stage:  # a background stage recorded later (see below)
                 return
             t = {"wall_s": round(time.perf_counter() - self.w0, 3), "cpu_s": round(cpu_s() - self.c0, 3)}
             timings[self.stage] = t
+            windows[self.stage] = (self.w0, time.perf_counter())
             print(f"{self.stage:<10} {t['wall_s']:7.2f} s wall  {t['cpu_s']:7.2f} s CPU", flush=True)
 
     work = Path(tempfile.mkdtemp(prefix="cadgen-bench-"))
@@ -164,7 +203,13 @@ def main() -> None:
     finally:
         shutil.rmtree(work, ignore_errors=True)
     stop.set()
-    peak_pss, pss_main, pss_worker = recv.recv()
+    peak_pss, pss_main, pss_worker, timeline = recv.recv()
+    cores = len(os.sched_getaffinity(0))
+    idle = {name: round(idle_core_s(timeline, a, b, cores), 2) for name, (a, b) in windows.items()
+            if name in timings and not timings[name].get("background")}
+    idle_total = round(idle_core_s(timeline, w0, w0 + wall, cores), 2)
+    print(f"idle       {idle_total:7.2f} core-s of {cores} x {wall:.2f} s left unused by the pipeline's "
+          f"processes; per stage {idle}", flush=True)
     peak_pss = peak_pss or None  # 0: no /proc to read
     sampler.join()
     ref_after = reference_s()
@@ -189,6 +234,7 @@ def main() -> None:
         "coverage": {"paper": [cov["paper"]["enveloped"], cov["paper"]["total"]],
                      "household": [cov["household"]["enveloped"], cov["household"]["total"]]},
         "stages": timings, "background_pictures_cpu_s": round(between, 2),
+        "idle_core_s": idle_total, "idle_core_s_by_stage": idle,
     }
     print(f"total      {wall:7.2f} s wall  {cpu:7.2f} s CPU; reference {ref:.3f} s (idle {REFERENCE_IDLE_S} s: "
           f"slowdown x{slowdown:.2f}, load-normalised wall {result['wall_s_load_normalised']:.1f} s); "
