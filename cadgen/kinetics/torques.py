@@ -67,9 +67,12 @@ def _columns(params):
 
 
 def _lengths(lengths, n):
+    """(L0, L1, L2) columns (N, 1), or (1, 1) when every design has the same lengths (then the
+    joint positions, which depend on the lengths and the poses only, are computed once per pose
+    instead of once per design and pose: the same values)."""
     arr = np.asarray(lengths, dtype=float)
     if arr.ndim == 1:
-        arr = np.broadcast_to(arr, (n, 3))
+        arr = arr.reshape(1, 3)
     return arr[:, 0:1], arr[:, 1:2], arr[:, 2:3]
 
 
@@ -105,7 +108,9 @@ def routing_points(params, lengths, theta1, theta2):
         th1, th2 = th1[None, :], th2[None, :]
     j1x, j2x, j2y, p0, p1, p2, p3 = _routing_world(t0x, t0y, t1x, t1y, t2x, t2y, t3x, t3y,
                                                    L0, L1, L2, th1, th2)
-    return j1x + 0.0 * th1, (j2x, j2y), [p0, p1, p2, p3]
+    shape = p1[0].shape
+    return (np.broadcast_to(j1x + 0.0 * th1, shape), (np.broadcast_to(j2x, shape), np.broadcast_to(j2y, shape)),
+            [p0, p1, p2, p3])
 
 
 @dataclass(frozen=True)
