@@ -54,7 +54,7 @@ import numpy as np
 
 from ..design import Design
 from .cost import CostConfig, design_lengths
-from .envelop_set import FlexGrid, flex_grid, grid_torques, set_margin, set_onset_n
+from .envelop_set import FlexGrid, GridTorques, flex_grid, grid_torques, set_margin, set_onset_n
 from .torques import FlexorPath, flexor_path, joint_torques, torques_at
 
 PATH_POSES = 61
@@ -124,14 +124,15 @@ class BehaviourMargins:
 def behaviour_margins(params, lengths, cfg: CostConfig, open_force_n: float = 0.0,
                       envelop_force_margin: float = 0.0, *, arm_correction=None,
                       set_grid: FlexGrid | None = None, poses: BehaviourPoses | None = None,
-                      flexor: FlexorPath | None = None) -> BehaviourMargins:
+                      flexor: FlexorPath | None = None, set_torques: GridTorques | None = None) -> BehaviourMargins:
     """Margins of the conditions for N designs (see the module docstring). ``envelops`` and
     ``envelops_set`` (on ``set_grid``, the object set's flex paths) are checked at
     (1 - envelop_force_margin) x f_envel, so the finger envelops with that much of the enveloping
     force to spare; ``arm_correction`` evaluates a built finger's flexor arms instead of the
     model's. ``poses``: :func:`behaviour_poses` of ``cfg``, when the caller keeps it (a search
     evaluates thousands of batches on the same poses); ``flexor``: the designs' flexor path at
-    :func:`behaviour_pose_angles`, when the caller has it."""
+    :func:`behaviour_pose_angles`, when the caller has it; ``set_torques``: their
+    :func:`~cadgen.kinetics.envelop_set.grid_torques` on ``set_grid``, when the caller has them."""
     bp = behaviour_poses(cfg) if poses is None else poses
     ps = cfg.poses
     th1, th2 = behaviour_pose_angles(bp)
@@ -192,9 +193,10 @@ def behaviour_margins(params, lengths, cfg: CostConfig, open_force_n: float = 0.
     if set_grid is None:
         envelops_set = np.full(envelops.shape, np.nan)
     else:
-        envelops_set = set_margin(grid_torques(params, lengths, set_grid, mu=cfg.mu, entry=cfg.entry,
-                                               open_theta=(ps.open_theta1, ps.open_theta2),
-                                               arm_correction=arm_correction), f_env, set_grid, cfg.f_envel)
+        if set_torques is None:
+            set_torques = grid_torques(params, lengths, set_grid, mu=cfg.mu, entry=cfg.entry,
+                                       open_theta=(ps.open_theta1, ps.open_theta2), arm_correction=arm_correction)
+        envelops_set = set_margin(set_torques, f_env, set_grid, cfg.f_envel)
 
     # Snap-through: slope of the holding force along the path.
     fstar = holding_force(tq, path)
@@ -217,12 +219,13 @@ def holding_force(tq, sel) -> np.ndarray:
 def behaviour_violation(params, lengths, cfg: CostConfig, *, min_margin: float,
                         no_snap_through: bool, open_force_n: float = 0.0,
                         envelop_force_margin: float = 0.0, set_grid: FlexGrid | None = None,
-                        poses: BehaviourPoses | None = None, flexor: FlexorPath | None = None) -> np.ndarray:
+                        poses: BehaviourPoses | None = None, flexor: FlexorPath | None = None,
+                        set_torques: GridTorques | None = None) -> np.ndarray:
     """How far (N,) designs are from meeting every required condition with ``min_margin``
     (``envelops_set`` too when ``set_grid`` holds the object set's flex paths; ``poses`` as in
-    :func:`behaviour_margins`, and ``flexor``)."""
+    :func:`behaviour_margins`, and ``flexor``, ``set_torques``)."""
     m = behaviour_margins(params, lengths, cfg, open_force_n, envelop_force_margin, set_grid=set_grid,
-                          poses=poses, flexor=flexor)
+                          poses=poses, flexor=flexor, set_torques=set_torques)
     v = (np.maximum(min_margin - m.opens, 0.0) + np.maximum(min_margin - m.closes_parallel, 0.0)
          + np.maximum(min_margin - m.releases_parallel, 0.0) + np.maximum(min_margin - m.envelops, 0.0))
     if no_snap_through:

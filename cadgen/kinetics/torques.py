@@ -211,11 +211,19 @@ def flexor_sides(params, lengths, theta1, theta2, *, entry=(0.0, 1.0), j1: bool 
     j2 = (segment past mandrel 2, turn at t2), None for a side not asked for, and d12 the t1-t2
     span. t1 and t2 both sit on the proximal link, so the J1 side depends on theta1 only and the
     J2 side on theta2 only (:mod:`cadgen.kinetics.envelop_set` computes them apart)."""
+    return flexor_sides_and_points(params, lengths, theta1, theta2, entry=entry, j1=j1, j2=j2)[:3]
+
+
+def flexor_sides_and_points(params, lengths, theta1, theta2, *, entry=(0.0, 1.0), j1: bool = True,
+                            j2: bool = True):
+    """:func:`flexor_sides` plus the joints and routing points it placed: ``(j1, j2, d12,
+    (j1x, j2x, j2y, p0, p1, p2, p3))`` as :func:`_routing_world` returns them (p0 None without
+    the J1 side, p3 None without the J2 side)."""
     (t0x, t0y, t1x, t1y, t2x, t2y, t3x, t3y, *_springs, r1, r2) = _columns(params)
     L0, L1, L2 = _lengths(lengths, t0x.shape[0])
     th1, th2 = _poses(theta1, theta2)
-    j1x, j2x, j2y, p0, (p1x, p1y), (p2x, p2y), p3 = _routing_world(
-        t0x, t0y, t1x, t1y, t2x, t2y, t3x, t3y, L0, L1, L2, th1, th2, t0=j1, t3=j2)
+    points = _routing_world(t0x, t0y, t1x, t1y, t2x, t2y, t3x, t3y, L0, L1, L2, th1, th2, t0=j1, t3=j2)
+    j1x, j2x, j2y, p0, (p1x, p1y), (p2x, p2y), p3 = points
     dx, dy = p2x - p1x, p2y - p1y
     d12 = np.hypot(dx, dy)
     d12_safe = np.where(d12 > 0, d12, 1.0)
@@ -230,7 +238,7 @@ def flexor_sides(params, lengths, theta1, theta2, *, entry=(0.0, 1.0), j1: bool 
     if j2:
         seg2 = string_past_disc(p2x, p2y, p3[0], p3[1], j2x, j2y, r2)
         side2 = (seg2, turn_angle(ux, uy, seg2.ua_x, seg2.ua_y))
-    return side1, side2, d12
+    return side1, side2, d12, points
 
 
 def passive_torques(springs, th1, th2, open_theta):

@@ -36,7 +36,8 @@ from ..limits import MAX_PRETENSION_RAD
 from ..errors import DesignError
 from ..kinetics.behaviour import (BehaviourPoses, behaviour_pose_angles, behaviour_poses, behaviour_violation,
                                   design_set_grid)
-from ..kinetics.envelop_set import FlexGrid
+from ..kinetics.envelop_set import FlexGrid, GridTorques
+from ..kinetics.shared import SharedPoses, shared_flexor
 from ..kinetics.cost import CostConfig, cost, cost_terms, design_lengths
 from ..kinetics.spans import exit_violation, free_spans, joint_samples, post_gap_violation, turns_of
 from ..kinetics.torques import FlexorPath, flexor_path, routing_points
@@ -116,9 +117,11 @@ def exit_samples(design: Design) -> tuple[np.ndarray, np.ndarray]:
 
 
 def kinetic_violation(params: np.ndarray, design: Design, cfg: CostConfig | None = None, *,
-                      samples: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+                      samples: tuple[np.ndarray, np.ndarray] | None = None, points=None) -> np.ndarray:
     """Sum of the feasibility rules' violations for (N, 16) parameter rows (0 = feasible).
-    ``samples``: :func:`exit_samples` of the design, when the caller keeps it."""
+    ``samples``: :func:`exit_samples` of the design, when the caller keeps it; ``points``: the
+    rows' :func:`~cadgen.kinetics.torques.routing_points` at ``cfg``'s poses, when the caller has
+    them."""
     cfg = cfg or CostConfig.from_model(design.model)
     P = np.atleast_2d(params)
     d = design.dimensions
@@ -149,7 +152,7 @@ def kinetic_violation(params: np.ndarray, design: Design, cfg: CostConfig | None
 
     # Geometry at every sampled pose: point gaps and mandrel clearance.
     lengths = design_lengths(design)
-    j1x, (j2x, j2y), pts = routing_points(P, lengths, ps.theta1, ps.theta2)
+    j1x, (j2x, j2y), pts = routing_points(P, lengths, ps.theta1, ps.theta2) if points is None else points
     ch = 0.5 * (design.fabrication.tendon_diameter_mm + design.fabrication.channel_clearance_mm)
     r1, r2 = P[:, 14:15], P[:, 15:16]
     for a, b in ((0, 1), (1, 2), (2, 3)):
@@ -177,40 +180,46 @@ def kinetic_violation(params: np.ndarray, design: Design, cfg: CostConfig | None
 
 def total_violation(params: np.ndarray, design: Design, cfg: CostConfig,
                     set_grid: FlexGrid | None = None, *, samples=None,
-                    poses: BehaviourPoses | None = None, flexor: FlexorPath | None = None) -> np.ndarray:
+                    poses: BehaviourPoses | None = None, flexor: FlexorPath | None = None,
+                    set_torques: GridTorques | None = None, points=None) -> np.ndarray:
     """Fabrication rules plus, when the template requires them, the behaviour conditions
     (``set_grid``: the design's :func:`~cadgen.kinetics.behaviour.design_set_grid`, computed here
     when not given; ``samples``: :func:`exit_samples`, ``poses``:
     :func:`~cadgen.kinetics.behaviour.behaviour_poses`, both computed here when not given;
-    ``flexor``: the rows' flexor path at those poses, when the caller has it)."""
-    v = kinetic_violation(params, design, cfg, samples=samples)
+    ``flexor``: the rows' flexor path at those poses, ``set_torques``: their grid torques on
+    ``set_grid``, ``points``: their routing points at ``cfg``'s poses, when the caller has them)."""
+    v = kinetic_violation(params, design, cfg, samples=samples, points=points)
     b = design.behaviour
     if b.require:
         grid = design_set_grid(design) if set_grid is None else set_grid
         v = v + behaviour_violation(params, design_lengths(design), cfg, min_margin=b.min_margin,
                                     no_snap_through=b.no_snap_through, open_force_n=b.open_force_n,
                                     envelop_force_margin=b.envelop_force_margin, set_grid=grid,
-                                    poses=poses, flexor=flexor)
+                                    poses=poses, flexor=flexor, set_torques=set_torques)
     return v
 
 
 def _shared_flexor_evaluation(design: Design, cfg: CostConfig, full, *, grid, samples, poses):
-    """X -> (S, violation) with one flexor path for Alg. 1's poses and the behaviour conditions'
-    (the two halves of what objective and violation compute apart), value for value the same."""
+    """X -> (S, violation) with one flexor geometry for Alg. 1's poses, the behaviour conditions'
+    and the object set's grid (:mod:`cadgen.kinetics.shared`: what objective and violation
+    compute apart), value for value the same."""
     ps = cfg.poses
     lengths = design_lengths(design)
     n_cost = ps.theta1.size
     th1, th2 = behaviour_pose_angles(poses)
     th1, th2 = np.concatenate([ps.theta1, th1]), np.concatenate([ps.theta2, th2])
+    shared = SharedPoses.make(th1, th2, n_cost, grid if design.behaviour.require else None)
+    open_theta = (ps.open_theta1, ps.open_theta2)
 
     def evaluate(X):
         P = full(X)
-        path = flexor_path(P, lengths, th1, th2, entry=cfg.entry, open_theta=(ps.open_theta1, ps.open_theta2),
-                           length=False)
+        flex = shared_flexor(P, lengths, shared, mu=cfg.mu, entry=cfg.entry, open_theta=open_theta)
+        path = flex.path
         terms = cost_terms(P, lengths, cfg, path=path.columns(slice(0, n_cost)))
         s = np.sqrt(np.sum(terms * terms, axis=1))
         return s, total_violation(P, design, cfg, grid, samples=samples, poses=poses,
-                                  flexor=path.columns(slice(n_cost, None)))
+                                  flexor=path.columns(slice(n_cost, None)), set_torques=flex.grid,
+                                  points=flex.cost_points)
 
     return evaluate
 
