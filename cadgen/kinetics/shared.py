@@ -134,5 +134,6 @@ def shared_flexor(params, lengths, poses: SharedPoses, *, mu: float, entry, open
 
     j1 = np.broadcast_to(j1x + 0.0 * poses.theta1[None, :poses.n_cost], shape)
     cost_points = (j1, (np.broadcast_to(take(j2x, k2), shape), np.broadcast_to(take(j2y, k2), shape)),
-                   [(take(p0[0], k1), take(p0[1], k1))] + [(take(x, k2), take(y, k2)) for x, y in (p1, p2, p3)])
+                   [tuple(take(np.broadcast_to(v, (P.shape[0], poses.j1_theta1.size)), k1) for v in p0)]
+                   + [(take(x, k2), take(y, k2)) for x, y in (p1, p2, p3)])
     return SharedFlexor(path, grid, cost_points)

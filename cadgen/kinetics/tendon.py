@@ -125,13 +125,21 @@ def _direction(wrapped, phi, ux, uy) -> tuple[np.ndarray, np.ndarray]:
     but the sines and cosines (float64 sin and cos are the string's slowest operations,
     evaluated element by element) only where the string wraps."""
     shape = wrapped.shape
-    x = np.array(ux) if np.shape(ux) == shape else np.array(np.broadcast_to(ux, shape))
-    y = np.array(uy) if np.shape(uy) == shape else np.array(np.broadcast_to(uy, shape))
+    x, y = _full(ux, shape), _full(uy, shape)
     if wrapped.any():
+        if np.shape(phi) != shape:  # one end fixed (:func:`cadgen.kinetics.torques._palm_point`):
+            phi = _full(phi, shape)  # sin and cos see a whole array, as they do for the other end
         np.sin(phi, out=x, where=wrapped)
         np.cos(phi, out=y, where=wrapped)
         np.negative(y, out=y, where=wrapped)
     return x, y
+
+
+def _full(a, shape) -> np.ndarray:
+    """A fresh C-ordered array of ``shape`` holding ``a`` (broadcast: an exact copy)."""
+    out = np.empty(shape)
+    out[...] = a
+    return out
 
 
 def _sweep(diff):

@@ -76,6 +76,18 @@ def _lengths(lengths, n):
     return arr[:, 0:1], arr[:, 1:2], arr[:, 2:3]
 
 
+def _palm_point(j1x, t0x, t0y, th1):
+    """t0 in the palm frame, (j1x + t0x + 0 theta1, t0y + 0 theta1): the palm frame at J1 has
+    angle 0, so the point is the same at every pose. Where every theta1 is finite and of one sign
+    the zero 0 * theta1 is the same at every pose too, and the point is computed for the first
+    pose only (broadcasting against the others, the same values): the string past mandrel 1 then
+    does its t0 end's arithmetic once per design."""
+    first = th1[..., :1]
+    if first.size and np.all(np.signbit(th1) == np.signbit(first)) and np.all(np.isfinite(th1)):
+        th1 = first
+    return j1x + t0x + 0.0 * th1, t0y + 0.0 * th1
+
+
 def _routing_world(t0x, t0y, t1x, t1y, t2x, t2y, t3x, t3y, L0, L1, L2, th1, th2, *, t0: bool = True,
                    t3: bool = True):
     """Joint positions and routing points t0..t3 in the palm frame (broadcasting arrays); without
@@ -83,7 +95,7 @@ def _routing_world(t0x, t0y, t1x, t1y, t2x, t2y, t3x, t3y, L0, L1, L2, th1, th2,
     j1x = 0.5 * L0
     c1, s1 = np.cos(th1), np.sin(th1)
     j2x, j2y = j1x + L1 * c1, L1 * s1
-    p0 = (j1x + t0x + 0.0 * th1, t0y + 0.0 * th1) if t0 else None  # the palm frame at J1 has angle 0
+    p0 = _palm_point(j1x, t0x, t0y, th1) if t0 else None
     p1 = (j2x + t1x * c1 - t1y * s1, j2y + t1x * s1 + t1y * c1)
     p2 = (j2x + t2x * c1 - t2y * s1, j2y + t2x * s1 + t2y * c1)
     p3 = None
@@ -110,7 +122,7 @@ def routing_points(params, lengths, theta1, theta2):
                                                    L0, L1, L2, th1, th2)
     shape = p1[0].shape
     return (np.broadcast_to(j1x + 0.0 * th1, shape), (np.broadcast_to(j2x, shape), np.broadcast_to(j2y, shape)),
-            [p0, p1, p2, p3])
+            [(np.broadcast_to(p0[0], shape), np.broadcast_to(p0[1], shape)), p1, p2, p3])
 
 
 @dataclass(frozen=True)
