@@ -64,8 +64,13 @@ def cone_distance(tx, ty, c):
 
 def dist(tx, ty, ex, ey, w):
     """DIST of torque (tx, ty) from the direction (ex, ey) with width w (elementwise)."""
+    return _unit_dist(tx, ty, _unit(ex, ey), w)
+
+
+def _unit_dist(tx, ty, e, w):
+    """DIST of torque (tx, ty) from the unit direction ``e`` = (ex, ey) with width w."""
+    ex, ey = e
     tx, ty = _unit(tx, ty)
-    ex, ey = _unit(ex, ey)
     return ((1.0 - (tx * ex + ty * ey)) / w) ** 2
 
 
@@ -111,34 +116,60 @@ class CostConfig:
         return out
 
 
-def cost_terms(params, lengths, cfg: CostConfig, *, arm_correction=None, path: FlexorPath | None = None) -> np.ndarray:
-    """All terms of Alg. 1 for N designs: array (N, n_terms) in :meth:`CostConfig.term_labels` order
-    (``arm_correction``: a built finger's flexor arms, :class:`~cadgen.kinetics.torques.ArmCorrection`;
-    ``path``: the designs' :func:`~cadgen.kinetics.torques.flexor_path` at ``cfg``'s poses, when the
-    caller has it)."""
+@dataclass(frozen=True)
+class CostConstants:
+    """What the terms of Alg. 1 need that depends on the poses and the link lengths only (not on
+    the kinetic parameters): computed once per search instead of once per batch."""
+
+    ft_idx: np.ndarray  # the fingertip poses' columns
+    en_idx: np.ndarray  # the enveloping poses' columns
+    closing_cone: tuple
+    contact_cone: tuple  # at the fingertip poses (tau_eq's cone)
+    eq_unit: tuple  # unit tau_eq at the enveloping poses (DIST)
+    opening_cone: tuple
+
+
+def cost_constants(cfg: CostConfig, lengths) -> CostConstants:
+    """The :class:`CostConstants` of ``cfg``'s poses and ``lengths`` ((3,) or (N, 3))."""
     ps = cfg.poses
-    if path is None:
-        path = flexor_path(params, lengths, ps.theta1, ps.theta2, entry=cfg.entry,
-                           open_theta=(ps.open_theta1, ps.open_theta2), length=False)
-    tq = torques_at(path, mu=cfg.mu, arm_correction=arm_correction)
     ft = ps.kind == FINGERTIP
     en = ps.kind == ENVELOPING
     lengths = np.asarray(lengths, dtype=float)
     L1 = lengths[..., 1:2] if lengths.ndim == 2 else lengths[1]
     L2 = lengths[..., 2:3] if lengths.ndim == 2 else lengths[2]
-    eq1, eq2 = contact_torque_direction(ps.theta2[None, :], L1, L2,
-                                        proximal_contact=en[None, :])
-    eq1 = np.broadcast_to(eq1, tq.fric1.shape)
-    eq2 = np.broadcast_to(eq2, tq.fric1.shape)
-
-    # Closing: over the window of closing forces; the cone depends on the pose set.
+    eq1, eq2 = contact_torque_direction(ps.theta2[None, :], L1, L2, proximal_contact=en[None, :])
+    ft_idx, en_idx = np.flatnonzero(ft), np.flatnonzero(en)
+    # The cones of the closing terms and of the opening terms depend on the pose set.
     cone_a = (np.where(ft, 0.0, -1.0), np.where(ft, -1.0, -1.0))
     cone_b = (np.where(ft, 1.0, 0.8), np.where(ft, -0.5, -1.0))
+    return CostConstants(
+        ft_idx=ft_idx, en_idx=en_idx,
+        closing_cone=cone(cone_a[0], cone_a[1], cone_b[0], cone_b[1]),
+        contact_cone=cone(1.0, 0.0, eq1[:, ft_idx], eq2[:, ft_idx]),
+        eq_unit=_unit(eq1[:, en_idx], eq2[:, en_idx]),
+        # Opening cones: fingertip (-1,0)-(-0.4,-1), enveloping (-1,0)-(0,-1).
+        opening_cone=cone(-1.0, 0.0, np.where(ft, -0.4, 0.0), -1.0))
+
+
+def cost_terms(params, lengths, cfg: CostConfig, *, arm_correction=None, path: FlexorPath | None = None,
+               constants: CostConstants | None = None) -> np.ndarray:
+    """All terms of Alg. 1 for N designs: array (N, n_terms) in :meth:`CostConfig.term_labels` order
+    (``arm_correction``: a built finger's flexor arms, :class:`~cadgen.kinetics.torques.ArmCorrection`;
+    ``path``: the designs' :func:`~cadgen.kinetics.torques.flexor_path` at ``cfg``'s poses, when the
+    caller has it; ``constants``: :func:`cost_constants` of ``cfg`` and ``lengths``, when the
+    caller keeps them)."""
+    ps = cfg.poses
+    if path is None:
+        path = flexor_path(params, lengths, ps.theta1, ps.theta2, entry=cfg.entry,
+                           open_theta=(ps.open_theta1, ps.open_theta2), length=False)
+    k = cost_constants(cfg, lengths) if constants is None else constants
+    tq = torques_at(path, mu=cfg.mu, arm_correction=arm_correction)
+
+    # Closing: over the window of closing forces.
     closing = None
-    closing_cone = cone(cone_a[0], cone_a[1], cone_b[0], cone_b[1])
     for f in cfg.f_close:
         t1, t2 = tq.moving(f)
-        c = cone_distance(t1, t2, closing_cone)
+        c = cone_distance(t1, t2, k.closing_cone)
         if closing is None:
             closing = c
         elif cfg.window_mode == "worst":
@@ -150,26 +181,22 @@ def cost_terms(params, lengths, cfg: CostConfig, *, arm_correction=None, path: F
 
     f1, f2 = tq.holding()
     o1, o2 = tq.opening()
-    # Opening cones: fingertip (-1,0)-(-0.4,-1), enveloping (-1,0)-(0,-1).
-    opening = cndist(o1, o2, -1.0, 0.0, np.where(ft, -0.4, 0.0), -1.0)
+    opening = cone_distance(o1, o2, k.opening_cone)
 
     n = closing.shape[0]
-    ftc = np.count_nonzero(ft)
-    enc = np.count_nonzero(en)
+    ft_idx, en_idx = k.ft_idx, k.en_idx
+    ftc, enc = ft_idx.size, en_idx.size
     out = np.empty((n, 4 * ftc + 3 * enc))
     # Fingertip block: 4 terms per pose, interleaved by pose.
     e1, e2 = tq.moving(cfg.f_envel)
-    ft_idx = np.flatnonzero(ft)
-    en_idx = np.flatnonzero(en)
     block = out[:, :4 * ftc].reshape(n, ftc, 4)
     block[:, :, 0] = closing[:, ft_idx]
-    contact_cone = cone(1.0, 0.0, eq1[:, ft_idx], eq2[:, ft_idx])
-    block[:, :, 1] = cone_distance(e1[:, ft_idx], e2[:, ft_idx], contact_cone)
-    block[:, :, 2] = cone_distance(f1[:, ft_idx], f2[:, ft_idx], contact_cone)
+    block[:, :, 1] = cone_distance(e1[:, ft_idx], e2[:, ft_idx], k.contact_cone)
+    block[:, :, 2] = cone_distance(f1[:, ft_idx], f2[:, ft_idx], k.contact_cone)
     block[:, :, 3] = opening[:, ft_idx]
     block = out[:, 4 * ftc:].reshape(n, enc, 3)
     block[:, :, 0] = closing[:, en_idx]
-    block[:, :, 1] = dist(f1[:, en_idx], f2[:, en_idx], eq1[:, en_idx], eq2[:, en_idx], cfg.dist_w)
+    block[:, :, 1] = _unit_dist(f1[:, en_idx], f2[:, en_idx], k.eq_unit, cfg.dist_w)
     block[:, :, 2] = opening[:, en_idx]
     return out
 
@@ -255,9 +282,15 @@ def closing_force_window(design: Design, params=None, *, factors=None) -> tuple[
     labels = base.term_labels()
     closing_idx = [i for i, lab in enumerate(labels) if lab[3] == "closing"]
     worst = np.empty(len(factors))
+    # The flexor path and the constants do not depend on the closing force: computed once.
+    ps = base.poses
+    lengths = design_lengths(design)
+    path = flexor_path(p[None, :], lengths, ps.theta1, ps.theta2, entry=base.entry,
+                       open_theta=(ps.open_theta1, ps.open_theta2), length=False)
+    constants = cost_constants(base, lengths)
     for k, fac in enumerate(factors):
         cfg = dataclasses.replace(base, f_close=(float(design.model.f_close_n * fac),))
-        terms = cost_terms(p[None, :], design_lengths(design), cfg)[0]
+        terms = cost_terms(p[None, :], lengths, cfg, path=path, constants=constants)[0]
         worst[k] = np.max(terms[closing_idx])
     ok = worst < 1.0
     if not ok.any():

@@ -51,6 +51,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -87,7 +88,12 @@ class FlexGrid:
 
     def held_points(self) -> tuple[np.ndarray, np.ndarray]:
         """(k, ratio): positions among the grid's points (``inside``, row-major) of the contacts
-        of the poses with a lever ratio, and those ratios."""
+        of the poses with a lever ratio, and those ratios (computed once per grid: a search asks
+        for them at every evaluation; do not modify them)."""
+        return self._held_points
+
+    @cached_property
+    def _held_points(self) -> tuple[np.ndarray, np.ndarray]:
         if not self.n_held:
             return np.zeros(0, dtype=int), np.zeros(0)
         rows = np.flatnonzero(np.isfinite(self.ratio))

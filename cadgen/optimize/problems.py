@@ -38,7 +38,7 @@ from ..kinetics.behaviour import (BehaviourPoses, behaviour_pose_angles, behavio
                                   design_set_grid)
 from ..kinetics.envelop_set import FlexGrid, GridTorques
 from ..kinetics.shared import SharedPoses, shared_flexor
-from ..kinetics.cost import CostConfig, cost, cost_terms, design_lengths
+from ..kinetics.cost import CostConfig, cost, cost_constants, cost_terms, design_lengths
 from ..kinetics.spans import exit_violation, free_spans, joint_samples, post_gap_violation, turns_of
 from ..kinetics.torques import FlexorPath, flexor_path, routing_points
 from .engine import Problem
@@ -210,12 +210,13 @@ def _shared_flexor_evaluation(design: Design, cfg: CostConfig, full, *, grid, sa
     th1, th2 = np.concatenate([ps.theta1, th1]), np.concatenate([ps.theta2, th2])
     shared = SharedPoses.make(th1, th2, n_cost, grid if design.behaviour.require else None)
     open_theta = (ps.open_theta1, ps.open_theta2)
+    constants = cost_constants(cfg, lengths)
 
     def evaluate(X):
         P = full(X)
         flex = shared_flexor(P, lengths, shared, mu=cfg.mu, entry=cfg.entry, open_theta=open_theta)
         path = flex.path
-        terms = cost_terms(P, lengths, cfg, path=path.columns(slice(0, n_cost)))
+        terms = cost_terms(P, lengths, cfg, path=path.columns(slice(0, n_cost)), constants=constants)
         s = np.sqrt(np.sum(terms * terms, axis=1))
         return s, total_violation(P, design, cfg, grid, samples=samples, poses=poses,
                                   flexor=path.columns(slice(n_cost, None)), set_torques=flex.grid,
