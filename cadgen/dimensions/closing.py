@@ -397,13 +397,16 @@ def _score(conditions, shape):
     return np.clip(score, -2.0, 1.0)
 
 
-def close(dims, theta_open: float, poly: Polys, swept: Polys, center_y, overlap=None) -> Closing:
+def close(dims, theta_open: float, poly: Polys, swept: Polys, center_y, overlap=None, *,
+          lever_ratio: bool = True) -> Closing:
     """Run the closing sequence on K objects at D depths each.
 
     dims: (L0, w0, L1, w1, L2, w2) mm; theta_open: open proximal angle (rad, distal parallel);
     poly: the objects; swept: the same swept down by L2 (:func:`.shapes.swept_down`);
     center_y: (K, D) object centre y (mm); overlap: (K, D) the objects' :func:`penetration`
-    into the open fingers (mm, 0 = fits), computed here when not given.
+    into the open fingers (mm, 0 = fits), computed here when not given. Without
+    ``lever_ratio`` the distal contacts' lever ratios are left out (None): the geometric search
+    does not read them, and they cost a fifth of a closing.
     """
     e = _events(dims, theta_open, poly, swept, center_y, overlap)
     shape = np.shape(center_y)
@@ -419,9 +422,11 @@ def close(dims, theta_open: float, poly: Polys, swept: Polys, center_y, overlap=
     touched = prox & (e.s_dd <= e.s_cc) & (e.s_dd <= e.s_fold)
     theta1 = np.where(prox, e.theta1, theta_open + e.s_stop)
     phi = np.where(prox, e.phi, np.pi / 2)
-    ratio = distal_lever_ratio(dims, theta1, phi, poly, np.asarray(center_y, dtype=float))
-    return Closing(outcome, theta1, phi - theta1, prox, touched, _score(e.conditions, shape),
-                   np.where(touched, ratio, np.nan))
+    ratio = None
+    if lever_ratio:
+        ratio = np.where(touched, distal_lever_ratio(dims, theta1, phi, poly, np.asarray(center_y, dtype=float)),
+                         np.nan)
+    return Closing(outcome, theta1, phi - theta1, prox, touched, _score(e.conditions, shape), ratio)
 
 
 def distal_lever_ratio(dims, theta1, phi, poly: Polys, center_y) -> np.ndarray:

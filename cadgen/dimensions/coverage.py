@@ -156,7 +156,7 @@ def _dense_cases(s: _Setup, todo, tol_mm: float):
 
 def simulate_entries(dims, theta_open: float, prepared: PreparedObjects, *,
                      coarse: int = DEPTH_COARSE, tol_mm: float = DEPTH_TOL_MM,
-                     dense_all: bool = False) -> Cases:
+                     dense_all: bool = False, lever_ratio: bool = True) -> Cases:
     """Close on every entry over its depth range, from touching the palm (lowest point at
     y = w0 / 2) to the lowest point level with the top of the open fingertips.
 
@@ -165,14 +165,16 @@ def simulate_entries(dims, theta_open: float, prepared: PreparedObjects, *,
     every success window at least tol_mm wide holds a sample. Pass 2 skips, exactly, the depths
     that cannot succeed: those where the object overlaps the open fingers (too large to fit) or
     the fingers in the parallel pose at theta1 = 45 deg (the first contact then comes before
-    45 deg: theta1 < 45 deg, or fingertip grasp, or too small).
+    45 deg: theta1 < 45 deg, or fingertip grasp, or too small). Without ``lever_ratio`` the
+    cases' lever ratios are nan (not computed: see :func:`.closing.close`).
     """
     parts = []
     for g in prepared.groups:
         s = _setup(dims, theta_open, g)
         p = g.polys
         centers = _depths(s.c_min, s.c_max, coarse)
-        res = close(dims, theta_open, p, s.swept, centers, penetration(s.open_bars, centers))
+        res = close(dims, theta_open, p, s.swept, centers, penetration(s.open_bars, centers),
+                    lever_ratio=lever_ratio)
         rows = np.repeat(np.arange(len(g.entries)), coarse)
         parts.append((g.entries[rows], (centers - s.c_min[:, None]).ravel(), res))
         todo = np.arange(len(g.entries)) if dense_all else np.flatnonzero(~np.any(res.score >= 0, axis=1))
@@ -181,12 +183,14 @@ def simulate_entries(dims, theta_open: float, prepared: PreparedObjects, *,
         rows, _, cy = _dense_cases(s, todo, tol_mm)
         if not len(rows):
             continue
-        res = close(dims, theta_open, p.take(rows), s.swept.take(rows), cy, np.zeros(cy.shape))
+        res = close(dims, theta_open, p.take(rows), s.swept.take(rows), cy, np.zeros(cy.shape),
+                    lever_ratio=lever_ratio)
         parts.append((g.entries[rows], cy[:, 0] - s.c_min[rows], res))
     return Cases(np.concatenate([e for e, _, _ in parts]), np.concatenate([d for _, d, _ in parts]),
                  *(np.concatenate([getattr(r, f).ravel() for _, _, r in parts])
-                   for f in ("outcome", "theta1", "theta2", "proximal_contact", "distal_contact", "score",
-                             "lever_ratio")))
+                   for f in ("outcome", "theta1", "theta2", "proximal_contact", "distal_contact", "score")),
+                 np.concatenate([np.full(r.score.size, np.nan) if r.lever_ratio is None else r.lever_ratio.ravel()
+                                 for _, _, r in parts]))
 
 
 def best_scores(dims, theta_open: float, prepared: PreparedObjects, *,
@@ -393,7 +397,7 @@ def band_score(dims, theta_open: float, prepared: PreparedObjects, *, depth, min
                tol_mm: float = DEPTH_TOL_MM):
     """(weighted_failures, margin_term) under a depth band requirement: every entry gets the
     dense depth pass (spacing tol_mm) so that its runs are measured."""
-    sim = simulate_entries(dims, theta_open, prepared, tol_mm=tol_mm, dense_all=True)
+    sim = simulate_entries(dims, theta_open, prepared, tol_mm=tol_mm, dense_all=True, lever_ratio=False)
     _, ok, margin, *_ = _band_approach(sim, len(prepared.profiles), prepared.both_approaches,
                                        depth, min_band_mm, tol_mm)
     w = prepared.weights
