@@ -184,7 +184,11 @@ def arc_entry(rel, radius, theta0, poly: Polys):
     # Vertex discs: the circles cross where |kappa| <= 1 (kappa is the cosine at the pivot).
     kappa = (radius * radius + dist * dist - r * r) / (2.0 * radius * dist)
     cos = np.clip(kappa, -1.0, 1.0)
-    rot = np.where(cos == kappa, _mod2pi(alpha - np.arccos(cos) - theta0), np.inf)
+    # The arc cosines and arc tangents only where a crossing exists (numpy's elementwise
+    # functions give an element the same value with or without a mask: the same numbers as
+    # computing every element and discarding the rest, at a fraction of the cost).
+    crosses = cos == kappa
+    rot = np.where(crosses, _mod2pi(alpha - _masked(np.arccos, crosses, cos) - theta0), np.inf)
     best = rot.min(axis=0)
     if len(dist) < 2:
         return best
@@ -199,10 +203,17 @@ def arc_entry(rel, radius, theta0, poly: Polys):
     good = disc >= 0
     for s in (-b - root, -b + root):
         # theta - theta0 lies in [-2 pi, 2 pi) (theta0 in [-pi, pi]): folding is one conditional add.
-        rot = np.arctan2(qy + s * uy, qx + s * ux) - theta0
-        rot = np.where(good & (s >= 0) & (s <= length), np.where(rot < 0, rot + TWO_PI, rot), np.inf)
+        on = good & (s >= 0) & (s <= length)
+        rot = _masked(np.arctan2, on, qy + s * uy, qx + s * ux) - theta0
+        rot = np.where(on, np.where(rot < 0, rot + TWO_PI, rot), np.inf)
         np.minimum(best, rot.min(axis=0), out=best)
     return best
+
+
+def _masked(fn, mask, *args) -> np.ndarray:
+    """fn(*args) where ``mask``, 0 elsewhere (not computed there)."""
+    out = np.zeros(np.broadcast_shapes(np.shape(mask), *(np.shape(a) for a in args)))
+    return fn(*args, out=out, where=mask)
 
 
 def segment_touch(px, py, length, theta0, poly: Polys, cy):
