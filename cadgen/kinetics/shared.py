@@ -56,6 +56,7 @@ class SharedPoses:
     grid_j2: np.ndarray | None  # (n2,) each grid theta2 node's column among the J2 side's
     grid_i: np.ndarray | None  # (points,) the grid's points (row, node), row-major
     grid_j: np.ndarray | None
+    j2_at_j1: np.ndarray  # (B,) each J2 pose's theta1 among the J1 side's columns
 
     @classmethod
     def make(cls, theta1, theta2, n_cost: int, grid: FlexGrid | None) -> "SharedPoses":
@@ -76,7 +77,9 @@ class SharedPoses:
         if grid is not None:
             g1, g2 = back1[p:], back2[p:]
             gi, gj = np.nonzero(grid.inside)
-        return cls(th1, th2, int(n_cost), grid, a, b1, b2, back1[:p], back2[:p], g1, g2, gi, gj)
+        at = {v: k for k, v in enumerate(a.view(np.int64).tolist())}
+        j2_at_j1 = np.array([at[v] for v in b1.view(np.int64).tolist()], dtype=np.intp)
+        return cls(th1, th2, int(n_cost), grid, a, b1, b2, back1[:p], back2[:p], g1, g2, gi, gj, j2_at_j1)
 
 
 @dataclass(frozen=True)
@@ -94,10 +97,17 @@ def shared_flexor(params, lengths, poses: SharedPoses, *, mu: float, entry, open
     ``grid_torques(params, lengths, poses.grid, mu=mu)`` and ``routing_points`` at the first
     ``n_cost`` poses give, from one call per flexor side (module docstring)."""
     P = np.atleast_2d(np.asarray(params, dtype=float))
-    (seg1, turn0, turn1), _, _, (j1x, _a, _b, p0, _p1, _p2, _p3) = flexor_sides_and_points(
+    (seg1, turn0, turn1), _, _, (j1x, j2x, j2y, p0, p1, p2, _p3), u = flexor_sides_and_points(
         P, lengths, poses.j1_theta1, np.zeros_like(poses.j1_theta1), entry=entry, j2=False)
-    _, (seg2, turn2), _, (_j1x, j2x, j2y, _p0, p1, p2, p3) = flexor_sides_and_points(
-        P, lengths, poses.j2_theta1, poses.j2_theta2, entry=entry, j1=False)
+
+    def take(a, k):  # C-ordered, as computed arrays are (a[:, k] is not)
+        return np.take(a, k, axis=1)
+
+    # t1, t2 and the t1-t2 span depend on theta1 only: the J2 side's are the J1 side's.
+    at = poses.j2_at_j1
+    _, (seg2, turn2), _, (_j1x, _j2x, _j2y, _p0, _p1, _p2, p3), _u = flexor_sides_and_points(
+        P, lengths, poses.j2_theta1, poses.j2_theta2, entry=entry, j1=False,
+        span=((take(p1[0], at), take(p1[1], at)), (take(p2[0], at), take(p2[1], at)), (take(u[0], at), take(u[1], at))))
     springs = [P[:, k:k + 1] for k in range(8, 16)]
     g = poses.grid
     n_pairs = poses.j2_theta1.size
@@ -124,16 +134,12 @@ def shared_flexor(params, lengths, poses: SharedPoses, *, mu: float, entry, open
         grid = GridTorques(fric1=(seg1.arm[:, g1] * cut1)[:, i], fric2=seg2.arm[:, g2][:, j] * cut2,
                            passive1=pas1[:, n_pairs:], passive2=pas2[:, n_pairs:])
 
-    # routing_points' arrays are C-ordered (a[:, index] is not), as the fabrication rules' sums
-    # over the poses must see them: a sum's order of additions follows the memory layout.
+    # routing_points' arrays are C-ordered, as the fabrication rules' sums over the poses must
+    # see them: a sum's order of additions follows the memory layout.
     k1, k2 = c1[:poses.n_cost], c2[:poses.n_cost]
     shape = (P.shape[0], poses.n_cost)
-
-    def take(a, k):
-        return np.take(a, k, axis=1)
-
     j1 = np.broadcast_to(j1x + 0.0 * poses.theta1[None, :poses.n_cost], shape)
-    cost_points = (j1, (np.broadcast_to(take(j2x, k2), shape), np.broadcast_to(take(j2y, k2), shape)),
+    cost_points = (j1, (np.broadcast_to(take(j2x, k1), shape), np.broadcast_to(take(j2y, k1), shape)),
                    [tuple(take(np.broadcast_to(v, (P.shape[0], poses.j1_theta1.size)), k1) for v in p0)]
-                   + [(take(x, k2), take(y, k2)) for x, y in (p1, p2, p3)])
+                   + [(take(x, k1), take(y, k1)) for x, y in (p1, p2)] + [(take(p3[0], k2), take(p3[1], k2))])
     return SharedFlexor(path, grid, cost_points)

@@ -89,15 +89,15 @@ def _palm_point(j1x, t0x, t0y, th1):
 
 
 def _routing_world(t0x, t0y, t1x, t1y, t2x, t2y, t3x, t3y, L0, L1, L2, th1, th2, *, t0: bool = True,
-                   t3: bool = True):
+                   t3: bool = True, t12: bool = True):
     """Joint positions and routing points t0..t3 in the palm frame (broadcasting arrays); without
-    ``t0`` / ``t3`` that point is None (not computed)."""
+    ``t0`` / ``t3`` / ``t12`` that point (t1 and t2 for ``t12``) is None (not computed)."""
     j1x = 0.5 * L0
     c1, s1 = np.cos(th1), np.sin(th1)
     j2x, j2y = j1x + L1 * c1, L1 * s1
     p0 = _palm_point(j1x, t0x, t0y, th1) if t0 else None
-    p1 = (j2x + t1x * c1 - t1y * s1, j2y + t1x * s1 + t1y * c1)
-    p2 = (j2x + t2x * c1 - t2y * s1, j2y + t2x * s1 + t2y * c1)
+    p1 = (j2x + t1x * c1 - t1y * s1, j2y + t1x * s1 + t1y * c1) if t12 else None
+    p2 = (j2x + t2x * c1 - t2y * s1, j2y + t2x * s1 + t2y * c1) if t12 else None
     p3 = None
     if t3:
         phi2 = th1 + th2
@@ -227,19 +227,29 @@ def flexor_sides(params, lengths, theta1, theta2, *, entry=(0.0, 1.0), j1: bool 
 
 
 def flexor_sides_and_points(params, lengths, theta1, theta2, *, entry=(0.0, 1.0), j1: bool = True,
-                            j2: bool = True):
-    """:func:`flexor_sides` plus the joints and routing points it placed: ``(j1, j2, d12,
-    (j1x, j2x, j2y, p0, p1, p2, p3))`` as :func:`_routing_world` returns them (p0 None without
-    the J1 side, p3 None without the J2 side)."""
+                            j2: bool = True, span=None):
+    """:func:`flexor_sides` plus the joints and routing points it placed and the t1-t2 span's
+    direction: ``(j1, j2, d12, (j1x, j2x, j2y, p0, p1, p2, p3), (ux, uy))`` as
+    :func:`_routing_world` returns the points (p0 None without the J1 side, p3 None without the
+    J2 side). ``span``: ``(p1, p2, (ux, uy))`` at these poses, when the caller has them (e.g.
+    gathered from a J1 side computed at the same theta1: they depend on theta1 only); d12 is then
+    None."""
     (t0x, t0y, t1x, t1y, t2x, t2y, t3x, t3y, *_springs, r1, r2) = _columns(params)
     L0, L1, L2 = _lengths(lengths, t0x.shape[0])
     th1, th2 = _poses(theta1, theta2)
-    points = _routing_world(t0x, t0y, t1x, t1y, t2x, t2y, t3x, t3y, L0, L1, L2, th1, th2, t0=j1, t3=j2)
-    j1x, j2x, j2y, p0, (p1x, p1y), (p2x, p2y), p3 = points
-    dx, dy = p2x - p1x, p2y - p1y
-    d12 = np.hypot(dx, dy)
-    d12_safe = np.where(d12 > 0, d12, 1.0)
-    ux, uy = dx / d12_safe, dy / d12_safe
+    points = _routing_world(t0x, t0y, t1x, t1y, t2x, t2y, t3x, t3y, L0, L1, L2, th1, th2, t0=j1, t3=j2,
+                            t12=span is None)
+    j1x, j2x, j2y, p0, _p1, _p2, p3 = points
+    if span is None:
+        (p1x, p1y), (p2x, p2y) = _p1, _p2
+        dx, dy = p2x - p1x, p2y - p1y
+        d12 = np.hypot(dx, dy)
+        d12_safe = np.where(d12 > 0, d12, 1.0)
+        ux, uy = dx / d12_safe, dy / d12_safe
+    else:
+        (p1x, p1y), (p2x, p2y), (ux, uy) = span
+        points = (j1x, j2x, j2y, p0, (p1x, p1y), (p2x, p2y), p3)
+        d12 = None
     side1 = side2 = None
     if j1:
         seg1 = string_past_disc(p0[0], p0[1], p1x, p1y, j1x, 0.0, r1)
@@ -250,7 +260,7 @@ def flexor_sides_and_points(params, lengths, theta1, theta2, *, entry=(0.0, 1.0)
     if j2:
         seg2 = string_past_disc(p2x, p2y, p3[0], p3[1], j2x, j2y, r2)
         side2 = (seg2, turn_angle(ux, uy, seg2.ua_x, seg2.ua_y))
-    return side1, side2, d12, points
+    return side1, side2, d12, points, (ux, uy)
 
 
 def passive_torques(springs, th1, th2, open_theta):
