@@ -1,0 +1,176 @@
+"""The search stages' shortcuts give bit for bit what the plain formulas give: the closing's
+masked arc functions, the band score without lever ratios, the cost's per-search constants and
+the closing-force window's shared flexor path, the palm point computed once per design, and the
+joint positions computed once per pose."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+
+from cadgen.design import load_design
+from cadgen.dimensions.closing import TWO_PI, Polys, _mod2pi, _relative, arc_entry
+from cadgen.dimensions.coverage import open_theta1, prepare, simulate_entries
+from cadgen.dimensions.objects import paper_object_space
+from cadgen.kinetics.cost import CostConfig, _unit, closing_force_window, cone, cost_constants, cost_terms, design_lengths
+from cadgen.kinetics.finger import ENVELOPING, FINGERTIP
+from cadgen.kinetics.tendon import string_past_disc
+from cadgen.kinetics.torques import contact_torque_direction, flexor_path, routing_points
+
+ROOT = Path(__file__).resolve().parents[1]
+DEFAULT = ROOT / "templates" / "default.toml"
+KINETIC = ROOT / "tests" / "data" / "kinetics-result.toml"
+
+
+def _same(a, b) -> bool:
+    a, b = np.asarray(a), np.asarray(b)
+    return a.shape == b.shape and a.tobytes() == b.tobytes()
+
+
+def _arc_entry_plain(rel, radius, theta0, poly):
+    """arc_entry as it was written before the masks: every arc cosine and arc tangent computed."""
+    dx, dy, dist, alpha = rel
+    r = poly.rho
+    kappa = (radius * radius + dist * dist - r * r) / (2.0 * radius * dist)
+    cos = np.clip(kappa, -1.0, 1.0)
+    rot = np.where(cos == kappa, _mod2pi(alpha - np.arccos(cos) - theta0), np.inf)
+    best = rot.min(axis=0)
+    if len(dist) < 2:
+        return best
+    ux, uy, length = poly.ux, poly.uy, poly.length
+    qx = dx + r * uy
+    qy = dy - r * ux
+    b = ux * qx + uy * qy
+    disc = b * b - (qx * qx + qy * qy - radius * radius)
+    root = np.sqrt(np.maximum(disc, 0.0))
+    good = disc >= 0
+    for s in (-b - root, -b + root):
+        rot = np.arctan2(qy + s * uy, qx + s * ux) - theta0
+        rot = np.where(good & (s >= 0) & (s <= length), np.where(rot < 0, rot + TWO_PI, rot), np.inf)
+        np.minimum(best, rot.min(axis=0), out=best)
+    return best
+
+
+def test_arc_entry_with_masks_equals_the_plain_formula():
+    """Circles and rounded rectangles, pivots and radii that cross some discs and edges and miss
+    others."""
+    rng = np.random.default_rng(3)
+    K, D = 23, 41
+    crossed = 0
+    for m in (1, 4, 6):
+        ang = np.sort(rng.uniform(-np.pi / 2, np.pi / 2, (K, m)), axis=1)
+        size = rng.uniform(10, 40, (K, 1))
+        poly = Polys.make(size * np.cos(ang), size * np.sin(ang), rng.uniform(0.5, 6, K))
+        px, py = rng.uniform(20, 80, (K, D)), rng.uniform(-30, 30, (K, D))
+        cy = rng.uniform(0, 60, (K, D))
+        rel = _relative(px, py, poly, cy)
+        for radius in (15.0, 40.0, rng.uniform(5, 90, (K, D))):
+            theta0 = rng.uniform(-np.pi, np.pi, (K, D))
+            got, want = arc_entry(rel, radius, theta0, poly), _arc_entry_plain(rel, radius, theta0, poly)
+            assert _same(got, want)
+            crossed += int(np.isfinite(want).sum())
+    assert 0 < crossed < 3 * 3 * K * D  # some cases cross, some do not
+
+
+def test_cases_without_lever_ratios_are_the_same_cases():
+    design = load_design(DEFAULT)
+    prepared = prepare(paper_object_space())
+    kw = dict(tol_mm=0.5, dense_all=True)
+    full = simulate_entries(design.dimension_vector(), open_theta1(design), prepared, **kw)
+    fast = simulate_entries(design.dimension_vector(), open_theta1(design), prepared, lever_ratio=False, **kw)
+    for f in dataclasses.fields(full):
+        if f.name != "lever_ratio":
+            assert _same(getattr(fast, f.name), getattr(full, f.name)), f.name
+    assert np.all(np.isnan(fast.lever_ratio)) and np.any(np.isfinite(full.lever_ratio))
+
+
+def test_cost_constants_equal_the_per_batch_formulas():
+    """The constants as cost_terms computed them for every batch: tau_eq broadcast to the
+    batch's shape before the cones were formed."""
+    design = load_design(KINETIC)
+    cfg = CostConfig.from_model(design.model)
+    ps = cfg.poses
+    lengths = design_lengths(design)
+    n = 7
+    ft, en = ps.kind == FINGERTIP, ps.kind == ENVELOPING
+    eq1, eq2 = contact_torque_direction(ps.theta2[None, :], lengths[1], lengths[2], proximal_contact=en[None, :])
+    eq1, eq2 = np.broadcast_to(eq1, (n, ps.theta1.size)), np.broadcast_to(eq2, (n, ps.theta1.size))
+    ft_idx, en_idx = np.flatnonzero(ft), np.flatnonzero(en)
+    k = cost_constants(cfg, lengths)
+    for got, want in zip(k.contact_cone, cone(1.0, 0.0, eq1[:, ft_idx], eq2[:, ft_idx])):
+        assert _same(np.broadcast_to(got, np.shape(want)), want)
+    for got, want in zip(k.eq_unit, _unit(eq1[:, en_idx], eq2[:, en_idx])):
+        assert _same(np.broadcast_to(got, np.shape(want)), want)
+    P = np.array(design.kinetic_vector())[None, :] * np.linspace(0.9, 1.1, n)[:, None]
+    assert _same(cost_terms(P, lengths, cfg, constants=k), cost_terms(P, lengths, cfg))
+
+
+def test_closing_force_window_equals_a_path_per_force():
+    design = load_design(KINETIC)
+    p = np.array(design.kinetic_vector())
+    factors = np.arange(0.2, 3.0001, 0.01)
+    model = dataclasses.replace(design.model, close_window=(1.0, 1.0), close_window_samples=1)
+    base = CostConfig.from_model(model)
+    closing = [i for i, lab in enumerate(base.term_labels()) if lab[3] == "closing"]
+    worst = np.array([np.max(cost_terms(p[None, :], design_lengths(design),
+                                        dataclasses.replace(base, f_close=(float(design.model.f_close_n * f),)))[0][closing])
+                      for f in factors])
+    ok = worst < 1.0
+    i = int(np.argmin(worst))
+    lo = hi = i
+    while lo > 0 and ok[lo - 1]:
+        lo -= 1
+    while hi < len(ok) - 1 and ok[hi + 1]:
+        hi += 1
+    f = design.model.f_close_n
+    assert closing_force_window(design) == (float(f * factors[lo]), float(f * factors[hi]))
+
+
+def test_string_with_a_fixed_end_equals_the_string_with_that_end_at_every_pose():
+    rng = np.random.default_rng(8)
+    n, p = 9, 37
+    ax, ay = rng.uniform(-20, 5, (n, 1)), rng.uniform(-6, 6, (n, 1))
+    bx, by = rng.uniform(-10, 40, (n, p)), rng.uniform(-10, 40, (n, p))
+    r = rng.uniform(1, 5, (n, 1))
+    one = string_past_disc(ax, ay, bx, by, 0.5, -0.25, r)
+    every = string_past_disc(np.repeat(ax, p, axis=1), np.repeat(ay, p, axis=1), bx, by, 0.5, -0.25, r)
+    assert one.wrapped.any() and not one.wrapped.all()
+    for name in ("arm", "wrap", "wrapped", "length", "ua_x", "ua_y", "ub_x", "ub_y"):
+        assert _same(getattr(one, name), getattr(every, name)), name
+
+
+def test_flexor_path_and_routing_points_with_shared_lengths_equal_per_design_lengths():
+    """Lengths (3,) give the joints once per pose; (N, 3) lengths (all equal) once per design and
+    pose, the former way: the same values. Poses of both signs of theta1 (the palm point is then
+    computed at every pose) and of one sign."""
+    design = load_design(KINETIC)
+    base = np.array(design.kinetic_vector())
+    P = base + 0.03 * np.abs(base) * np.random.default_rng(4).standard_normal((6, base.size))
+    lengths = design_lengths(design)
+    each = np.repeat(lengths[None, :], len(P), axis=0)
+    kw = dict(entry=design.model.flexor_entry, open_theta=(0.1, 0.2))
+    for th1 in (np.radians([10.0, 30.0, 30.0, 55.0, 80.0]), np.radians([-5.0, 0.0, 30.0, 55.0, 80.0])):
+        th2 = np.radians([80.0, 60.0, 75.0, 35.0, 10.0])
+        a, b = flexor_path(P, lengths, th1, th2, **kw), flexor_path(P, each, th1, th2, **kw)
+        for f in dataclasses.fields(a):
+            assert _same(getattr(a, f.name), getattr(b, f.name)), f.name
+        (j1a, j2a, pa), (j1b, j2b, pb) = routing_points(P, lengths, th1, th2), routing_points(P, each, th1, th2)
+        assert _same(j1a, j1b) and _same(j2a[0], j2b[0]) and _same(j2a[1], j2b[1])
+        for u, v in zip(pa, pb):
+            assert _same(u[0], v[0]) and _same(u[1], v[1])
+
+
+def test_palm_point_once_per_design_equals_the_point_at_every_pose():
+    from cadgen.kinetics.torques import _palm_point
+
+    rng = np.random.default_rng(6)
+    j1x, t0x, t0y = np.array([[21.5]]), rng.uniform(-20, 0, (5, 1)), rng.uniform(-4, 4, (5, 1))
+    t0x[0, 0] = -21.5  # j1x + t0x = 0: the sign of 0 * theta1 would show
+    for th1 in (np.radians([[10.0, 40.0, 80.0]]), np.radians([[-10.0, -40.0]]), np.radians([[-10.0, 0.0, 40.0]]),
+                np.array([[0.0, -0.0, 0.3]])):
+        got = _palm_point(j1x, t0x, t0y, th1)
+        want = (j1x + t0x + 0.0 * th1, t0y + 0.0 * th1)
+        for g, w in zip(got, want):
+            assert _same(np.broadcast_to(g, w.shape), w)
