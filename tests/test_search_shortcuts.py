@@ -174,3 +174,15 @@ def test_palm_point_once_per_design_equals_the_point_at_every_pose():
         want = (j1x + t0x + 0.0 * th1, t0y + 0.0 * th1)
         for g, w in zip(got, want):
             assert _same(np.broadcast_to(g, w.shape), w)
+
+
+def test_span_wrap_equals_np_mod():
+    from cadgen.kinetics.spans import _wrap
+
+    rng = np.random.default_rng(9)
+    edges = np.array([-2 * np.pi, -np.pi, -0.0, 0.0, np.pi, 2 * np.pi, 3 * np.pi, np.nextafter(3 * np.pi, 0),
+                      -3 * np.pi, np.nextafter(-3 * np.pi, 0), np.nextafter(np.pi, 0), np.nextafter(-np.pi, 0)])
+    for a in (rng.uniform(-3 * np.pi, 3 * np.pi, (8, 50)), edges[None, :],
+              np.concatenate([edges, [7 * np.pi, -5 * np.pi]])[None, :],  # beyond the fast range
+              np.concatenate([edges, [np.nan]])[None, :]):
+        assert _same(_wrap(a), (a + np.pi) % (2.0 * np.pi) - np.pi)

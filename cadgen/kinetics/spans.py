@@ -21,8 +21,19 @@ import numpy as np
 from .tendon import string_past_disc
 
 
+TWO_PI = 2.0 * np.pi
+
+
 def _wrap(a):
-    return (a + np.pi) % (2.0 * np.pi) - np.pi
+    """(a + pi) % (2 pi) - pi, value for value, with cheaper operations where a + pi lies in
+    [-2 pi, 4 pi) (every difference of two angles here does): there np.mod's value is x + 2 pi
+    below 0 (its fmod is x itself), x - 2 pi from 2 pi on (exact: fmod's x - 2 pi is
+    representable) and x in between (a zero's sign may differ, which subtracting pi erases);
+    np.mod, the slowest operation of the exit rules, elsewhere (NaN included)."""
+    x = a + np.pi
+    if not (x.min() >= -TWO_PI and x.max() < 2.0 * TWO_PI):
+        return x % TWO_PI - np.pi
+    return np.where(x < 0.0, x + TWO_PI, np.where(x >= TWO_PI, x - TWO_PI, x)) - np.pi
 
 
 #: How far a post's flanges reach beyond the line on it (mm): the post's solid has the radius
