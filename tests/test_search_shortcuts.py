@@ -186,3 +186,45 @@ def test_span_wrap_equals_np_mod():
               np.concatenate([edges, [7 * np.pi, -5 * np.pi]])[None, :],  # beyond the fast range
               np.concatenate([edges, [np.nan]])[None, :]):
         assert _same(_wrap(a), (a + np.pi) % (2.0 * np.pi) - np.pi)
+
+
+def test_closing_forces_at_once_equal_the_loop_over_forces():
+    """The closing terms (worst and mean over the window) and the closes-parallel margin with the
+    window's forces along one axis, against the former loop over the forces."""
+    from cadgen.kinetics.behaviour import _norm, behaviour_margins, behaviour_poses
+    from cadgen.kinetics.cost import cone_distance
+    from cadgen.kinetics.torques import torques_at
+
+    design = load_design(KINETIC)
+    base = np.array(design.kinetic_vector())
+    P = base + 0.05 * np.abs(base) * np.random.default_rng(12).standard_normal((11, base.size))
+    lengths = design_lengths(design)
+    for mode in ("worst", "mean"):
+        cfg = CostConfig.from_model(dataclasses.replace(design.model, close_window_mode=mode))
+        assert len(cfg.f_close) > 1
+        ps = cfg.poses
+        kw = dict(entry=cfg.entry, open_theta=(ps.open_theta1, ps.open_theta2))
+        tq = torques_at(flexor_path(P, lengths, ps.theta1, ps.theta2, length=False, **kw), mu=cfg.mu)
+        k = cost_constants(cfg, lengths)
+        closing = None
+        for f in cfg.f_close:
+            c = cone_distance(*tq.moving(f), k.closing_cone)
+            closing = c if closing is None else (np.maximum(closing, c) if mode == "worst" else closing + c)
+        if mode == "mean":
+            closing = closing / len(cfg.f_close)
+        terms = cost_terms(P, lengths, cfg)
+        col = [i for i, lab in enumerate(cfg.term_labels()) if lab[3] == "closing"]
+        assert _same(terms[:, col], closing)
+
+    cfg = CostConfig.from_model(design.model)
+    ps = cfg.poses
+    bp = behaviour_poses(cfg)
+    tq = torques_at(flexor_path(P, lengths, bp.path_theta1, bp.path_theta2, length=False, entry=cfg.entry,
+                                open_theta=(ps.open_theta1, ps.open_theta2)), mu=cfg.mu)
+    closes = None
+    for f in cfg.f_close:
+        c1, c2 = f * tq.fric1 + tq.passive1, f * tq.fric2 + tq.passive2
+        n = _norm(c1, c2)
+        m = np.min(np.minimum((c1 - c2) / n, -c2 / n), axis=1)
+        closes = m if closes is None else np.minimum(closes, m)
+    assert _same(behaviour_margins(P, lengths, cfg).closes_parallel, closes)

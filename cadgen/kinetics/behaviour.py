@@ -176,14 +176,13 @@ def behaviour_margins(params, lengths, cfg: CostConfig, open_force_n: float = 0.
     size = np.maximum(np.hypot(t1, t2) + np.hypot(p1, p2), 1e-12)
     releases = np.min(-(t2 + p2) / size, axis=1)
 
-    # Parallel closing over the force window (the moving torques on the path's poses only).
-    closes = None
+    # Parallel closing over the force window (the moving torques on the path's poses only), all
+    # forces at once along a leading axis (the worst over forces and poses: a minimum, exact).
     fric1, fric2 = tq.fric1[:, path], tq.fric2[:, path]
-    for f in cfg.f_close:
-        c1, c2 = f * fric1 + p1, f * fric2 + p2
-        n = _norm(c1, c2)
-        m = np.min(np.minimum((c1 - c2) / n, -c2 / n), axis=1)
-        closes = m if closes is None else np.minimum(closes, m)
+    f = np.array(cfg.f_close, dtype=float)[:, None, None]
+    c1, c2 = f * fric1 + p1, f * fric2 + p2
+    n = _norm(c1, c2)
+    closes = np.min(np.minimum((c1 - c2) / n, -c2 / n), axis=(0, 2))
 
     # Enveloping once the proximal link is blocked.
     f_env = (1.0 - envelop_force_margin) * cfg.f_envel

@@ -165,19 +165,19 @@ def cost_terms(params, lengths, cfg: CostConfig, *, arm_correction=None, path: F
     k = cost_constants(cfg, lengths) if constants is None else constants
     tq = torques_at(path, mu=cfg.mu, arm_correction=arm_correction)
 
-    # Closing: over the window of closing forces.
-    closing = None
-    for f in cfg.f_close:
-        t1, t2 = tq.moving(f)
-        c = cone_distance(t1, t2, k.closing_cone)
-        if closing is None:
-            closing = c
-        elif cfg.window_mode == "worst":
-            closing = np.maximum(closing, c)
-        else:
-            closing = closing + c
-    if cfg.window_mode == "mean" and len(cfg.f_close) > 1:
-        closing = closing / len(cfg.f_close)
+    # Closing: over the window of closing forces (the worst of them: all at once along a leading
+    # axis, a maximum, exact).
+    if cfg.window_mode == "worst":
+        f = np.array(cfg.f_close, dtype=float)[:, None, None]
+        closing = np.max(cone_distance(f * tq.fric1 + tq.passive1, f * tq.fric2 + tq.passive2, k.closing_cone),
+                         axis=0)
+    else:  # the mean, summed in force order
+        closing = None
+        for f in cfg.f_close:
+            c = cone_distance(*tq.moving(f), k.closing_cone)
+            closing = c if closing is None else closing + c
+        if len(cfg.f_close) > 1:
+            closing = closing / len(cfg.f_close)
 
     f1, f2 = tq.holding()
     o1, o2 = tq.opening()
