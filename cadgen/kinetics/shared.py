@@ -58,6 +58,11 @@ class SharedPoses:
     grid_j: np.ndarray | None
     j2_at_j1: np.ndarray  # (B,) each J2 pose's theta1 among the J1 side's columns
 
+    @property
+    def n_path_pairs(self) -> int:
+        """The path's distinct poses: the first J2 columns (first-seen order, path first)."""
+        return int(self.path_j2.max()) + 1
+
     @classmethod
     def make(cls, theta1, theta2, n_cost: int, grid: FlexGrid | None) -> "SharedPoses":
         """``theta1``, ``theta2`` (P,): the flexor path's poses; ``grid``: the object set's (None:
@@ -110,13 +115,15 @@ def shared_flexor(params, lengths, poses: SharedPoses, *, mu: float, entry, open
         span=((take(p1[0], at), take(p1[1], at)), (take(p2[0], at), take(p2[1], at)), (take(u[0], at), take(u[1], at))))
     springs = [P[:, k:k + 1] for k in range(8, 16)]
     g = poses.grid
-    n_pairs = poses.j2_theta1.size
-    if g is None:
-        pas1, pas2, f_ext = passive_torques(springs, poses.j2_theta1[None, :], poses.j2_theta2[None, :], open_theta)
-    else:
-        pas1, pas2, f_ext = passive_torques(
-            springs, np.concatenate([poses.j2_theta1, g.theta1[poses.grid_i]])[None, :],
-            np.concatenate([poses.j2_theta2, g.theta2[poses.grid_j]])[None, :], open_theta)
+    # The springs at the path's distinct poses (the first J2 columns: the path's poses come
+    # first) and at the grid's points.
+    n_pairs = poses.n_path_pairs
+    th1 = poses.j2_theta1[:n_pairs]
+    th2 = poses.j2_theta2[:n_pairs]
+    if g is not None:
+        th1 = np.concatenate([th1, g.theta1[poses.grid_i]])
+        th2 = np.concatenate([th2, g.theta2[poses.grid_j]])
+    pas1, pas2, f_ext = passive_torques(springs, th1[None, :], th2[None, :], open_theta)
 
     c1, c2 = poses.path_j1, poses.path_j2
     wrap1 = turn0 + seg1.wrap

@@ -90,8 +90,9 @@ def string_past_disc(ax, ay, bx, by, ox, oy, r) -> StringSegment:
     ax, ay, bx, by, ox, oy, r = (np.asarray(v, dtype=float) for v in (ax, ay, bx, by, ox, oy, r))
     pax, pay = ax - ox, ay - oy
     pbx, pby = bx - ox, by - oy
-    d_a = np.maximum(np.hypot(pax, pay), r * (1.0 + 1e-12))
-    d_b = np.maximum(np.hypot(pbx, pby), r * (1.0 + 1e-12))
+    rim = r * (1.0 + 1e-12)
+    d_a = np.maximum(np.hypot(pax, pay), rim)
+    d_b = np.maximum(np.hypot(pbx, pby), rim)
     alpha_a = np.arctan2(pay, pax)
     alpha_b = np.arctan2(pby, pbx)
     beta_a = np.arccos(r / d_a)
@@ -105,8 +106,10 @@ def string_past_disc(ax, ay, bx, by, ox, oy, r) -> StringSegment:
     s_len = np.hypot(sx, sy)
     s_safe = np.where(s_len > 0.0, s_len, 1.0)
     ux, uy = sx / s_safe, sy / s_safe
-    # Moment about O of a unit force at B pointing back to A: (B - O) x (A - B) / |AB|.
-    arm_straight = (pbx * (-uy) - pby * (-ux))
+    # Moment about O of a unit force at B pointing back to A: (B - O) x (A - B) / |AB|, i.e.
+    # pbx (-uy) - pby (-ux), written without the negations (the same value: rounding is
+    # symmetric, and x - x is +0 either way).
+    arm_straight = pby * ux - pbx * uy
 
     # Tangent - arc - tangent (StringSegment.length). Travel is clockwise about O, so the
     # tangent direction at the rim point of polar angle phi is (sin phi, -cos phi).
