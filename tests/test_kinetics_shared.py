@@ -66,7 +66,8 @@ def test_shared_flexor_equals_the_separate_functions_bit_for_bit():
         assert _same(getattr(got.grid, f.name), getattr(want_grid, f.name)), f.name
     j1x, (j2x, j2y), pts = routing_points(P, lengths, ps.theta1, ps.theta2)
     g1, (g2x, g2y), gpts = got.cost_points
-    assert _same(g1, j1x) and _same(g2x, j2x) and _same(g2y, j2y)
+    for got_j, want_j in ((g1, j1x), (g2x, j2x), (g2y, j2y)):  # one row, broadcasting
+        assert got_j.shape == (1, ps.theta1.size) and _same(np.broadcast_to(got_j, want_j.shape), want_j)
     for (ax, ay), (bx, by) in zip(gpts, pts):
         assert _same(ax, bx) and _same(ay, by)
         assert ax.flags.c_contiguous and ay.flags.c_contiguous  # the rules sum over these rows

@@ -90,7 +90,8 @@ class SharedPoses:
 @dataclass(frozen=True)
 class SharedFlexor:
     """One batch's flexor geometry: the path at the poses, the grid's torques, the routing
-    points at Alg. 1's poses (``routing_points``' return value)."""
+    points at Alg. 1's poses (``routing_points``' return value, the joints as one row that
+    broadcasts against the points)."""
 
     path: FlexorPath
     grid: GridTorques | None
@@ -143,10 +144,13 @@ def shared_flexor(params, lengths, poses: SharedPoses, *, mu: float, entry, open
 
     # routing_points' arrays are C-ordered, as the fabrication rules' sums over the poses must
     # see them: a sum's order of additions follows the memory layout.
+    # The joints stay one row (the same for every design; the rules only subtract them).
     k1, k2 = c1[:poses.n_cost], c2[:poses.n_cost]
-    shape = (P.shape[0], poses.n_cost)
-    j1 = np.broadcast_to(j1x + 0.0 * poses.theta1[None, :poses.n_cost], shape)
-    cost_points = (j1, (np.broadcast_to(take(j2x, k1), shape), np.broadcast_to(take(j2y, k1), shape)),
-                   [tuple(take(np.broadcast_to(v, (P.shape[0], poses.j1_theta1.size)), k1) for v in p0)]
+
+    def palm(v):  # t0: one column when it is the same at every pose (torques._palm_point)
+        return np.repeat(v, k1.size, axis=1) if v.shape[1] == 1 else take(v, k1)
+
+    cost_points = (j1x + 0.0 * poses.theta1[None, :poses.n_cost], (take(j2x, k1), take(j2y, k1)),
+                   [(palm(p0[0]), palm(p0[1]))]
                    + [(take(x, k1), take(y, k1)) for x, y in (p1, p2)] + [(take(p3[0], k2), take(p3[1], k2))])
     return SharedFlexor(path, grid, cost_points)

@@ -60,7 +60,7 @@ def free_spans(params, lengths, theta1, theta2, *, entry):
     :func:`span_turns` (:func:`turns_of`) and :func:`post_gap_violation` (``spans=``)."""
     P = np.atleast_2d(np.asarray(params, dtype=float))
     L = np.asarray(lengths, dtype=float)
-    L = np.broadcast_to(L, (len(P), 3)) if L.ndim == 1 else L
+    L = L.reshape(1, 3) if L.ndim == 1 else L
     L1, L2 = L[:, 1:2], L[:, 2:3]
     t0x, t0y, t1x, t1y, t2x, t2y, t3x, t3y = (P[:, i:i + 1] for i in range(8))
     r1, r2 = P[:, 14:15], P[:, 15:16]
@@ -85,7 +85,7 @@ def free_spans(params, lengths, theta1, theta2, *, entry):
     out = {}
     for name, (phi, g) in free.items():
         turn = _wrap(phi - g)
-        g = np.broadcast_to(g, (len(P), 1))
+        g = g if np.shape(g) == (len(P), 1) else np.broadcast_to(g, (len(P), 1))
         out[name] = ((turn.min(axis=1), turn.max(axis=1)), g, points[name])
     return out
 
