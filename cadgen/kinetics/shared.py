@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .envelop_set import FlexGrid, GridTorques
-from .tendon import capstan
+from .tendon import capstan, string_end
 from .torques import FlexorPath, flexor_sides_and_points, passive_torques
 
 
@@ -109,11 +109,14 @@ def shared_flexor(params, lengths, poses: SharedPoses, *, mu: float, entry, open
     def take(a, k):  # C-ordered, as computed arrays are (a[:, k] is not)
         return np.take(a, k, axis=1)
 
-    # t1, t2 and the t1-t2 span depend on theta1 only: the J2 side's are the J1 side's.
+    # t1, t2, the t1-t2 span and the string's t2 end about J2 depend on theta1 only: the J2
+    # side's are the J1 side's columns.
     at = poses.j2_at_j1
+    start = string_end(p2[0], p2[1], j2x, j2y, P[:, 15:16])
     _, (seg2, turn2), _, (_j1x, _j2x, _j2y, _p0, _p1, _p2, p3), _u = flexor_sides_and_points(
         P, lengths, poses.j2_theta1, poses.j2_theta2, entry=entry, j1=False,
-        span=((take(p1[0], at), take(p1[1], at)), (take(p2[0], at), take(p2[1], at)), (take(u[0], at), take(u[1], at))))
+        span=((take(p1[0], at), take(p1[1], at)), (take(p2[0], at), take(p2[1], at)), (take(u[0], at), take(u[1], at))),
+        j2_start=tuple(take(v, at) for v in start))
     springs = [P[:, k:k + 1] for k in range(8, 16)]
     g = poses.grid
     # The springs at the path's distinct poses (the first J2 columns: the path's poses come

@@ -80,23 +80,32 @@ class StringSegment:
         return self._arriving_b[1]
 
 
-def string_past_disc(ax, ay, bx, by, ox, oy, r) -> StringSegment:
+def string_end(px, py, ox, oy, r):
+    """What :func:`string_past_disc` computes of one end P alone: (|P - O| kept off the disc,
+    the polar angle of P about O, the angle beta between OP and the tangent point)."""
+    px, py, ox, oy, r = (np.asarray(v, dtype=float) for v in (px, py, ox, oy, r))
+    return _end(px - ox, py - oy, r * (1.0 + 1e-12), r)
+
+
+def _end(pax, pay, rim, r):
+    d = np.maximum(np.hypot(pax, pay), rim)
+    return d, np.arctan2(pay, pax), np.arccos(r / d)
+
+
+def string_past_disc(ax, ay, bx, by, ox, oy, r, *, a_end=None) -> StringSegment:
     """Taut string A -> B keeping the disc (O, r) on its right. See the module docstring.
 
     A point inside the disc is treated as lying on its rim (such designs are infeasible and are
-    rejected before they are optimized; the clamp only keeps the arithmetic finite).
+    rejected before they are optimized; the clamp only keeps the arithmetic finite). ``a_end``:
+    :func:`string_end` of A (with the same O and r), when the caller has it (e.g. computed once
+    for several B).
     """
     # Element-wise arithmetic broadcasts by itself; every output has the broadcast shape.
     ax, ay, bx, by, ox, oy, r = (np.asarray(v, dtype=float) for v in (ax, ay, bx, by, ox, oy, r))
-    pax, pay = ax - ox, ay - oy
     pbx, pby = bx - ox, by - oy
     rim = r * (1.0 + 1e-12)
-    d_a = np.maximum(np.hypot(pax, pay), rim)
-    d_b = np.maximum(np.hypot(pbx, pby), rim)
-    alpha_a = np.arctan2(pay, pax)
-    alpha_b = np.arctan2(pby, pbx)
-    beta_a = np.arccos(r / d_a)
-    beta_b = np.arccos(r / d_b)
+    d_a, alpha_a, beta_a = _end(ax - ox, ay - oy, rim, r) if a_end is None else a_end
+    d_b, alpha_b, beta_b = _end(pbx, pby, rim, r)
     sweep = _sweep(alpha_a - alpha_b)
     wrap = sweep - beta_a - beta_b
     wrapped = wrap > 0.0

@@ -227,13 +227,14 @@ def flexor_sides(params, lengths, theta1, theta2, *, entry=(0.0, 1.0), j1: bool 
 
 
 def flexor_sides_and_points(params, lengths, theta1, theta2, *, entry=(0.0, 1.0), j1: bool = True,
-                            j2: bool = True, span=None):
+                            j2: bool = True, span=None, j2_start=None):
     """:func:`flexor_sides` plus the joints and routing points it placed and the t1-t2 span's
     direction: ``(j1, j2, d12, (j1x, j2x, j2y, p0, p1, p2, p3), (ux, uy))`` as
     :func:`_routing_world` returns the points (p0 None without the J1 side, p3 None without the
     J2 side). ``span``: ``(p1, p2, (ux, uy))`` at these poses, when the caller has them (e.g.
     gathered from a J1 side computed at the same theta1: they depend on theta1 only); d12 is then
-    None."""
+    None. ``j2_start``: :func:`~cadgen.kinetics.tendon.string_end` of t2 about J2 with r2 (also a
+    function of theta1 alone), when the caller has it."""
     (t0x, t0y, t1x, t1y, t2x, t2y, t3x, t3y, *_springs, r1, r2) = _columns(params)
     L0, L1, L2 = _lengths(lengths, t0x.shape[0])
     th1, th2 = _poses(theta1, theta2)
@@ -258,7 +259,7 @@ def flexor_sides_and_points(params, lengths, theta1, theta2, *, entry=(0.0, 1.0)
         ex, ey = ex / norm, ey / norm
         side1 = (seg1, turn_angle(ex, ey, seg1.ua_x, seg1.ua_y), turn_angle(seg1.ub_x, seg1.ub_y, ux, uy))
     if j2:
-        seg2 = string_past_disc(p2x, p2y, p3[0], p3[1], j2x, j2y, r2)
+        seg2 = string_past_disc(p2x, p2y, p3[0], p3[1], j2x, j2y, r2, a_end=j2_start)
         side2 = (seg2, turn_angle(ux, uy, seg2.ua_x, seg2.ua_y))
     return side1, side2, d12, points, (ux, uy)
 
