@@ -228,3 +228,34 @@ def test_closing_forces_at_once_equal_the_loop_over_forces():
         m = np.min(np.minimum((c1 - c2) / n, -c2 / n), axis=1)
         closes = m if closes is None else np.minimum(closes, m)
     assert _same(behaviour_margins(P, lengths, cfg).closes_parallel, closes)
+
+
+def test_string_past_disc_equals_the_plain_formulas():
+    """Arm, wrap, length and both travel directions against the module docstring's formulas
+    computed at every element (the straight length everywhere, sines and cosines everywhere)."""
+    from cadgen.kinetics.tendon import _sweep
+
+    rng = np.random.default_rng(10)
+    n, p = 13, 29
+    ax, ay = rng.uniform(-20, 5, (n, 1)), rng.uniform(-6, 6, (n, 1))
+    bx, by = rng.uniform(-10, 40, (n, p)), rng.uniform(-10, 40, (n, p))
+    ox, oy, r = 0.5, -0.25, rng.uniform(1, 5, (n, 1))
+    got = string_past_disc(ax, ay, bx, by, ox, oy, r)
+    pax, pay, pbx, pby = ax - ox, ay - oy, bx - ox, by - oy
+    d_a = np.maximum(np.hypot(pax, pay), r * (1.0 + 1e-12))
+    d_b = np.maximum(np.hypot(pbx, pby), r * (1.0 + 1e-12))
+    alpha_a, alpha_b = np.arctan2(pay, pax), np.arctan2(pby, pbx)
+    beta_a, beta_b = np.arccos(r / d_a), np.arccos(r / d_b)
+    wrap = _sweep(alpha_a - alpha_b) - beta_a - beta_b
+    wrapped = wrap > 0.0
+    sx, sy = bx - ax, by - ay
+    s_len = np.hypot(sx, sy)
+    s_safe = np.where(s_len > 0.0, s_len, 1.0)
+    ux, uy = sx / s_safe, sy / s_safe
+    arm = np.where(wrapped, r, pbx * (-uy) - pby * (-ux))
+    t_len = np.sqrt(d_a * d_a - r * r) + np.sqrt(d_b * d_b - r * r) + r * np.maximum(wrap, 0.0)
+    assert wrapped.any() and not wrapped.all()
+    assert _same(got.arm, arm) and _same(got.wrap, np.where(wrapped, wrap, 0.0)) and _same(got.wrapped, wrapped)
+    assert _same(got.length, np.where(wrapped, t_len, s_len))
+    for phi, gx, gy in ((alpha_a - beta_a, got.ua_x, got.ua_y), (alpha_b + beta_b, got.ub_x, got.ub_y)):
+        assert _same(gx, np.where(wrapped, np.sin(phi), ux)) and _same(gy, np.where(wrapped, -np.cos(phi), uy))

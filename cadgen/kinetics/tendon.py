@@ -110,9 +110,12 @@ def string_past_disc(ax, ay, bx, by, ox, oy, r, *, a_end=None) -> StringSegment:
     wrap = sweep - beta_a - beta_b
     wrapped = wrap > 0.0
 
-    # Straight segment.
+    # Straight segment. Its length and direction count only where the string does not wrap
+    # (the arm, the length and the travel directions take the wrapped values elsewhere), so
+    # the length (hypot: the string's slowest operation) is computed there only, 1 elsewhere.
     sx, sy = bx - ax, by - ay
-    s_len = np.hypot(sx, sy)
+    s_len = np.ones(np.broadcast_shapes(sx.shape, wrapped.shape))
+    np.hypot(sx, sy, out=s_len, where=~wrapped)
     s_safe = np.where(s_len > 0.0, s_len, 1.0)
     ux, uy = sx / s_safe, sy / s_safe
     # Moment about O of a unit force at B pointing back to A: (B - O) x (A - B) / |AB|, i.e.
