@@ -279,19 +279,18 @@ def closing_force_window(design: Design, params=None, *, factors=None) -> tuple[
     factors = np.arange(0.2, 3.0001, 0.01) if factors is None else np.asarray(factors)
     model = dataclasses.replace(design.model, close_window=(1.0, 1.0), close_window_samples=1)
     base = CostConfig.from_model(model)
-    labels = base.term_labels()
-    closing_idx = [i for i, lab in enumerate(labels) if lab[3] == "closing"]
-    worst = np.empty(len(factors))
-    # The flexor path and the constants do not depend on the closing force: computed once.
+    # Every pose has one closing term, CNDIST of the torque at that force against the pose's
+    # closing cone (cost_terms with a single closing force): the torques and the cones do not
+    # depend on the force, so all the forces are scored at once, along a leading axis (the
+    # worst term per force: a maximum, exact).
     ps = base.poses
     lengths = design_lengths(design)
-    path = flexor_path(p[None, :], lengths, ps.theta1, ps.theta2, entry=base.entry,
-                       open_theta=(ps.open_theta1, ps.open_theta2), length=False)
-    constants = cost_constants(base, lengths)
-    for k, fac in enumerate(factors):
-        cfg = dataclasses.replace(base, f_close=(float(design.model.f_close_n * fac),))
-        terms = cost_terms(p[None, :], lengths, cfg, path=path, constants=constants)[0]
-        worst[k] = np.max(terms[closing_idx])
+    tq = torques_at(flexor_path(p[None, :], lengths, ps.theta1, ps.theta2, entry=base.entry,
+                                open_theta=(ps.open_theta1, ps.open_theta2), length=False), mu=base.mu)
+    forces = np.array([float(design.model.f_close_n * fac) for fac in factors])[:, None, None]
+    closing = cone_distance(forces * tq.fric1 + tq.passive1, forces * tq.fric2 + tq.passive2,
+                            cost_constants(base, lengths).closing_cone)
+    worst = np.max(closing, axis=(1, 2))
     ok = worst < 1.0
     if not ok.any():
         return None
