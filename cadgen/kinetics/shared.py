@@ -8,8 +8,9 @@ rules). Each of those splits the flexor into its J1 side (a function of theta1 a
 side (computed per pose, without the J1 side), and the springs into a function of the pose.
 Here the J1 sides are one call at the distinct theta1 of all of them, the J2 sides one call at
 the distinct (theta1, theta2) pairs (the behaviour poses repeat Alg. 1's enveloping poses, among
-others), the springs one call at those pairs and the grid's points, and every result is gathered
-back into what the separate calls return.
+others) that takes what depends on theta1 alone (t1, t2, the t1-t2 span, the string's t2 end
+about J2) from the J1 side's columns, the springs one call at the path's distinct pairs and the
+grid's points, and every result is gathered back into what the separate calls return.
 
 Every value is the one the separate functions give, bit for bit: each is computed by the same
 elementwise operations in the same order on the same operands (numpy's elementwise loops give an
