@@ -140,7 +140,7 @@ def behaviour_margins(params, lengths, cfg: CostConfig, open_force_n: float = 0.
     if flexor is None:
         flexor = flexor_path(params, lengths, th1, th2, entry=cfg.entry,
                              open_theta=(ps.open_theta1, ps.open_theta2), length=False)
-    tq = torques_at(flexor, mu=cfg.mu, arm_correction=arm_correction)
+    tq = torques_at(flexor, mu=cfg.mu, arm_correction=arm_correction, holding=False)
     n_path, n_env = bp.path_theta1.size, bp.env_theta1.size
     path = slice(0, n_path)
     env = slice(n_path, n_path + n_env)
@@ -155,7 +155,8 @@ def behaviour_margins(params, lengths, cfg: CostConfig, open_force_n: float = 0.
         on_path = np.min(np.minimum((a2 - a1) / n, -a2 / n), axis=1)
         return np.minimum(on_path, np.min(_unit_margin(-o2[:, env], o1[:, env], o2[:, env]), axis=1))
 
-    back = torques_at(flexor.columns(slice(0, n_path + n_env)), mu=-cfg.mu, arm_correction=arm_correction)
+    back = torques_at(flexor.columns(slice(0, n_path + n_env)), mu=-cfg.mu, arm_correction=arm_correction,
+                      holding=False)
     opens = open_margin(tq.passive1, tq.passive2)
     if open_force_n > 0:  # (open_margin reads the path and enveloping poses only)
         opens = np.minimum(opens, open_margin(open_force_n * back.fric1 + tq.passive1[:, :n_path + n_env],

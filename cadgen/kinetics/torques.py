@@ -37,8 +37,8 @@ class Torques:
 
     fric1: np.ndarray  # flexor torque per newton of motor tension, moving regimes (friction)
     fric2: np.ndarray
-    free1: np.ndarray  # flexor torque per newton, frictionless (holding)
-    free2: np.ndarray
+    free1: np.ndarray | None  # flexor torque per newton, frictionless (holding; None: not asked for)
+    free2: np.ndarray | None
     passive1: np.ndarray  # joint springs + extensor (the whole torque at f = 0)
     passive2: np.ndarray
     flexor_length: np.ndarray | None  # mm, t0 to t3 along the path (None: not asked for)
@@ -275,9 +275,11 @@ def passive_torques(springs, th1, th2, open_theta):
     return -k1 * (pre1 + d1) - f_ext * r1, -k2 * (pre2 + d2) - f_ext * r2, f_ext
 
 
-def torques_at(path: FlexorPath, *, mu: float, arm_correction: ArmCorrection | None = None) -> Torques:
+def torques_at(path: FlexorPath, *, mu: float, arm_correction: ArmCorrection | None = None,
+               holding: bool = True) -> Torques:
     """The torque components on ``path`` with capstan friction ``mu`` (negative: the tendon is
-    paid out); ``arm_correction`` replaces the model's flexor arms by a built finger's."""
+    paid out); ``arm_correction`` replaces the model's flexor arms by a built finger's; without
+    ``holding`` the frictionless torques (free1, free2) are left out (None)."""
     cut1 = capstan(path.angle1, mu)
     cut2 = cut1 * capstan(path.angle2, mu)
     arm1, arm2 = path.arm1, path.arm2
@@ -285,7 +287,7 @@ def torques_at(path: FlexorPath, *, mu: float, arm_correction: ArmCorrection | N
         arm1, arm2 = arm_correction.apply(path.theta1, path.theta2, arm1, arm2)
     return Torques(
         fric1=arm1 * cut1, fric2=arm2 * cut2,
-        free1=arm1 + 0.0 * arm2, free2=arm2 + 0.0 * arm1,
+        free1=arm1 + 0.0 * arm2 if holding else None, free2=arm2 + 0.0 * arm1 if holding else None,
         passive1=path.passive1, passive2=path.passive2,
         flexor_length=path.flexor_length,
         extensor_force=path.extensor_force,
