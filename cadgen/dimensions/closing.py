@@ -184,7 +184,11 @@ def arc_entry(rel, radius, theta0, poly: Polys):
     # Vertex discs: the circles cross where |kappa| <= 1 (kappa is the cosine at the pivot).
     kappa = (radius * radius + dist * dist - r * r) / (2.0 * radius * dist)
     cos = np.clip(kappa, -1.0, 1.0)
-    rot = np.where(cos == kappa, _mod2pi(alpha - np.arccos(cos) - theta0), np.inf)
+    # The arc cosines and arc tangents only where a crossing exists (numpy's elementwise
+    # functions give an element the same value with or without a mask: the same numbers as
+    # computing every element and discarding the rest, at a fraction of the cost).
+    crosses = cos == kappa
+    rot = np.where(crosses, _mod2pi(alpha - _masked(np.arccos, crosses, cos) - theta0), np.inf)
     best = rot.min(axis=0)
     if len(dist) < 2:
         return best
@@ -199,10 +203,17 @@ def arc_entry(rel, radius, theta0, poly: Polys):
     good = disc >= 0
     for s in (-b - root, -b + root):
         # theta - theta0 lies in [-2 pi, 2 pi) (theta0 in [-pi, pi]): folding is one conditional add.
-        rot = np.arctan2(qy + s * uy, qx + s * ux) - theta0
-        rot = np.where(good & (s >= 0) & (s <= length), np.where(rot < 0, rot + TWO_PI, rot), np.inf)
+        on = good & (s >= 0) & (s <= length)
+        rot = _masked(np.arctan2, on, qy + s * uy, qx + s * ux) - theta0
+        rot = np.where(on, np.where(rot < 0, rot + TWO_PI, rot), np.inf)
         np.minimum(best, rot.min(axis=0), out=best)
     return best
+
+
+def _masked(fn, mask, *args) -> np.ndarray:
+    """fn(*args) where ``mask``, 0 elsewhere (not computed there)."""
+    out = np.zeros(np.broadcast_shapes(np.shape(mask), *(np.shape(a) for a in args)))
+    return fn(*args, out=out, where=mask)
 
 
 def segment_touch(px, py, length, theta0, poly: Polys, cy):
@@ -397,13 +408,16 @@ def _score(conditions, shape):
     return np.clip(score, -2.0, 1.0)
 
 
-def close(dims, theta_open: float, poly: Polys, swept: Polys, center_y, overlap=None) -> Closing:
+def close(dims, theta_open: float, poly: Polys, swept: Polys, center_y, overlap=None, *,
+          lever_ratio: bool = True) -> Closing:
     """Run the closing sequence on K objects at D depths each.
 
     dims: (L0, w0, L1, w1, L2, w2) mm; theta_open: open proximal angle (rad, distal parallel);
     poly: the objects; swept: the same swept down by L2 (:func:`.shapes.swept_down`);
     center_y: (K, D) object centre y (mm); overlap: (K, D) the objects' :func:`penetration`
-    into the open fingers (mm, 0 = fits), computed here when not given.
+    into the open fingers (mm, 0 = fits), computed here when not given. Without
+    ``lever_ratio`` the distal contacts' lever ratios are left out (None): the geometric search
+    does not read them, and they cost a fifth of a closing.
     """
     e = _events(dims, theta_open, poly, swept, center_y, overlap)
     shape = np.shape(center_y)
@@ -419,9 +433,11 @@ def close(dims, theta_open: float, poly: Polys, swept: Polys, center_y, overlap=
     touched = prox & (e.s_dd <= e.s_cc) & (e.s_dd <= e.s_fold)
     theta1 = np.where(prox, e.theta1, theta_open + e.s_stop)
     phi = np.where(prox, e.phi, np.pi / 2)
-    ratio = distal_lever_ratio(dims, theta1, phi, poly, np.asarray(center_y, dtype=float))
-    return Closing(outcome, theta1, phi - theta1, prox, touched, _score(e.conditions, shape),
-                   np.where(touched, ratio, np.nan))
+    ratio = None
+    if lever_ratio:
+        ratio = np.where(touched, distal_lever_ratio(dims, theta1, phi, poly, np.asarray(center_y, dtype=float)),
+                         np.nan)
+    return Closing(outcome, theta1, phi - theta1, prox, touched, _score(e.conditions, shape), ratio)
 
 
 def distal_lever_ratio(dims, theta1, phi, poly: Polys, center_y) -> np.ndarray:

@@ -54,7 +54,7 @@ import numpy as np
 
 from ..design import Design
 from .cost import CostConfig, design_lengths
-from .envelop_set import FlexGrid, flex_grid, grid_torques, set_margin, set_onset_n
+from .envelop_set import FlexGrid, GridTorques, flex_grid, grid_torques, set_margin, set_onset_n
 from .torques import FlexorPath, flexor_path, joint_torques, torques_at
 
 PATH_POSES = 61
@@ -124,14 +124,15 @@ class BehaviourMargins:
 def behaviour_margins(params, lengths, cfg: CostConfig, open_force_n: float = 0.0,
                       envelop_force_margin: float = 0.0, *, arm_correction=None,
                       set_grid: FlexGrid | None = None, poses: BehaviourPoses | None = None,
-                      flexor: FlexorPath | None = None) -> BehaviourMargins:
+                      flexor: FlexorPath | None = None, set_torques: GridTorques | None = None) -> BehaviourMargins:
     """Margins of the conditions for N designs (see the module docstring). ``envelops`` and
     ``envelops_set`` (on ``set_grid``, the object set's flex paths) are checked at
     (1 - envelop_force_margin) x f_envel, so the finger envelops with that much of the enveloping
     force to spare; ``arm_correction`` evaluates a built finger's flexor arms instead of the
     model's. ``poses``: :func:`behaviour_poses` of ``cfg``, when the caller keeps it (a search
     evaluates thousands of batches on the same poses); ``flexor``: the designs' flexor path at
-    :func:`behaviour_pose_angles`, when the caller has it."""
+    :func:`behaviour_pose_angles`, when the caller has it; ``set_torques``: their
+    :func:`~cadgen.kinetics.envelop_set.grid_torques` on ``set_grid``, when the caller has them."""
     bp = behaviour_poses(cfg) if poses is None else poses
     ps = cfg.poses
     th1, th2 = behaviour_pose_angles(bp)
@@ -139,7 +140,7 @@ def behaviour_margins(params, lengths, cfg: CostConfig, open_force_n: float = 0.
     if flexor is None:
         flexor = flexor_path(params, lengths, th1, th2, entry=cfg.entry,
                              open_theta=(ps.open_theta1, ps.open_theta2), length=False)
-    tq = torques_at(flexor, mu=cfg.mu, arm_correction=arm_correction)
+    tq = torques_at(flexor, mu=cfg.mu, arm_correction=arm_correction, holding=False)
     n_path, n_env = bp.path_theta1.size, bp.env_theta1.size
     path = slice(0, n_path)
     env = slice(n_path, n_path + n_env)
@@ -154,7 +155,8 @@ def behaviour_margins(params, lengths, cfg: CostConfig, open_force_n: float = 0.
         on_path = np.min(np.minimum((a2 - a1) / n, -a2 / n), axis=1)
         return np.minimum(on_path, np.min(_unit_margin(-o2[:, env], o1[:, env], o2[:, env]), axis=1))
 
-    back = torques_at(flexor.columns(slice(0, n_path + n_env)), mu=-cfg.mu, arm_correction=arm_correction)
+    back = torques_at(flexor.columns(slice(0, n_path + n_env)), mu=-cfg.mu, arm_correction=arm_correction,
+                      holding=False)
     opens = open_margin(tq.passive1, tq.passive2)
     if open_force_n > 0:  # (open_margin reads the path and enveloping poses only)
         opens = np.minimum(opens, open_margin(open_force_n * back.fric1 + tq.passive1[:, :n_path + n_env],
@@ -175,14 +177,13 @@ def behaviour_margins(params, lengths, cfg: CostConfig, open_force_n: float = 0.
     size = np.maximum(np.hypot(t1, t2) + np.hypot(p1, p2), 1e-12)
     releases = np.min(-(t2 + p2) / size, axis=1)
 
-    # Parallel closing over the force window (the moving torques on the path's poses only).
-    closes = None
+    # Parallel closing over the force window (the moving torques on the path's poses only), all
+    # forces at once along a leading axis (the worst over forces and poses: a minimum, exact).
     fric1, fric2 = tq.fric1[:, path], tq.fric2[:, path]
-    for f in cfg.f_close:
-        c1, c2 = f * fric1 + p1, f * fric2 + p2
-        n = _norm(c1, c2)
-        m = np.min(np.minimum((c1 - c2) / n, -c2 / n), axis=1)
-        closes = m if closes is None else np.minimum(closes, m)
+    f = np.array(cfg.f_close, dtype=float)[:, None, None]
+    c1, c2 = f * fric1 + p1, f * fric2 + p2
+    n = _norm(c1, c2)
+    closes = np.min(np.minimum((c1 - c2) / n, -c2 / n), axis=(0, 2))
 
     # Enveloping once the proximal link is blocked.
     f_env = (1.0 - envelop_force_margin) * cfg.f_envel
@@ -192,9 +193,10 @@ def behaviour_margins(params, lengths, cfg: CostConfig, open_force_n: float = 0.
     if set_grid is None:
         envelops_set = np.full(envelops.shape, np.nan)
     else:
-        envelops_set = set_margin(grid_torques(params, lengths, set_grid, mu=cfg.mu, entry=cfg.entry,
-                                               open_theta=(ps.open_theta1, ps.open_theta2),
-                                               arm_correction=arm_correction), f_env, set_grid, cfg.f_envel)
+        if set_torques is None:
+            set_torques = grid_torques(params, lengths, set_grid, mu=cfg.mu, entry=cfg.entry,
+                                       open_theta=(ps.open_theta1, ps.open_theta2), arm_correction=arm_correction)
+        envelops_set = set_margin(set_torques, f_env, set_grid, cfg.f_envel)
 
     # Snap-through: slope of the holding force along the path.
     fstar = holding_force(tq, path)
@@ -217,12 +219,13 @@ def holding_force(tq, sel) -> np.ndarray:
 def behaviour_violation(params, lengths, cfg: CostConfig, *, min_margin: float,
                         no_snap_through: bool, open_force_n: float = 0.0,
                         envelop_force_margin: float = 0.0, set_grid: FlexGrid | None = None,
-                        poses: BehaviourPoses | None = None, flexor: FlexorPath | None = None) -> np.ndarray:
+                        poses: BehaviourPoses | None = None, flexor: FlexorPath | None = None,
+                        set_torques: GridTorques | None = None) -> np.ndarray:
     """How far (N,) designs are from meeting every required condition with ``min_margin``
     (``envelops_set`` too when ``set_grid`` holds the object set's flex paths; ``poses`` as in
-    :func:`behaviour_margins`, and ``flexor``)."""
+    :func:`behaviour_margins`, and ``flexor``, ``set_torques``)."""
     m = behaviour_margins(params, lengths, cfg, open_force_n, envelop_force_margin, set_grid=set_grid,
-                          poses=poses, flexor=flexor)
+                          poses=poses, flexor=flexor, set_torques=set_torques)
     v = (np.maximum(min_margin - m.opens, 0.0) + np.maximum(min_margin - m.closes_parallel, 0.0)
          + np.maximum(min_margin - m.releases_parallel, 0.0) + np.maximum(min_margin - m.envelops, 0.0))
     if no_snap_through:

@@ -21,8 +21,19 @@ import numpy as np
 from .tendon import string_past_disc
 
 
+TWO_PI = 2.0 * np.pi
+
+
 def _wrap(a):
-    return (a + np.pi) % (2.0 * np.pi) - np.pi
+    """(a + pi) % (2 pi) - pi, value for value, with cheaper operations where a + pi lies in
+    [-2 pi, 4 pi) (every difference of two angles here does): there np.mod's value is x + 2 pi
+    below 0 (its fmod is x itself), x - 2 pi from 2 pi on (exact: fmod's x - 2 pi is
+    representable) and x in between (a zero's sign may differ, which subtracting pi erases);
+    np.mod, the slowest operation of the exit rules, elsewhere (NaN included)."""
+    x = a + np.pi
+    if not (x.min() >= -TWO_PI and x.max() < 2.0 * TWO_PI):
+        return x % TWO_PI - np.pi
+    return np.where(x < 0.0, x + TWO_PI, np.where(x >= TWO_PI, x - TWO_PI, x)) - np.pi
 
 
 #: How far a post's flanges reach beyond the line on it (mm): the post's solid has the radius
@@ -49,7 +60,7 @@ def free_spans(params, lengths, theta1, theta2, *, entry):
     :func:`span_turns` (:func:`turns_of`) and :func:`post_gap_violation` (``spans=``)."""
     P = np.atleast_2d(np.asarray(params, dtype=float))
     L = np.asarray(lengths, dtype=float)
-    L = np.broadcast_to(L, (len(P), 3)) if L.ndim == 1 else L
+    L = L.reshape(1, 3) if L.ndim == 1 else L
     L1, L2 = L[:, 1:2], L[:, 2:3]
     t0x, t0y, t1x, t1y, t2x, t2y, t3x, t3y = (P[:, i:i + 1] for i in range(8))
     r1, r2 = P[:, 14:15], P[:, 15:16]
@@ -74,7 +85,7 @@ def free_spans(params, lengths, theta1, theta2, *, entry):
     out = {}
     for name, (phi, g) in free.items():
         turn = _wrap(phi - g)
-        g = np.broadcast_to(g, (len(P), 1))
+        g = g if np.shape(g) == (len(P), 1) else np.broadcast_to(g, (len(P), 1))
         out[name] = ((turn.min(axis=1), turn.max(axis=1)), g, points[name])
     return out
 

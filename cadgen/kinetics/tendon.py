@@ -80,33 +80,48 @@ class StringSegment:
         return self._arriving_b[1]
 
 
-def string_past_disc(ax, ay, bx, by, ox, oy, r) -> StringSegment:
+def string_end(px, py, ox, oy, r):
+    """What :func:`string_past_disc` computes of one end P alone: (|P - O| kept off the disc,
+    the polar angle of P about O, the angle beta between OP and the tangent point)."""
+    px, py, ox, oy, r = (np.asarray(v, dtype=float) for v in (px, py, ox, oy, r))
+    return _end(px - ox, py - oy, r * (1.0 + 1e-12), r)
+
+
+def _end(pax, pay, rim, r):
+    d = np.maximum(np.hypot(pax, pay), rim)
+    return d, np.arctan2(pay, pax), np.arccos(r / d)
+
+
+def string_past_disc(ax, ay, bx, by, ox, oy, r, *, a_end=None) -> StringSegment:
     """Taut string A -> B keeping the disc (O, r) on its right. See the module docstring.
 
     A point inside the disc is treated as lying on its rim (such designs are infeasible and are
-    rejected before they are optimized; the clamp only keeps the arithmetic finite).
+    rejected before they are optimized; the clamp only keeps the arithmetic finite). ``a_end``:
+    :func:`string_end` of A (with the same O and r), when the caller has it (e.g. computed once
+    for several B).
     """
     # Element-wise arithmetic broadcasts by itself; every output has the broadcast shape.
     ax, ay, bx, by, ox, oy, r = (np.asarray(v, dtype=float) for v in (ax, ay, bx, by, ox, oy, r))
-    pax, pay = ax - ox, ay - oy
     pbx, pby = bx - ox, by - oy
-    d_a = np.maximum(np.hypot(pax, pay), r * (1.0 + 1e-12))
-    d_b = np.maximum(np.hypot(pbx, pby), r * (1.0 + 1e-12))
-    alpha_a = np.arctan2(pay, pax)
-    alpha_b = np.arctan2(pby, pbx)
-    beta_a = np.arccos(r / d_a)
-    beta_b = np.arccos(r / d_b)
+    rim = r * (1.0 + 1e-12)
+    d_a, alpha_a, beta_a = _end(ax - ox, ay - oy, rim, r) if a_end is None else a_end
+    d_b, alpha_b, beta_b = _end(pbx, pby, rim, r)
     sweep = _sweep(alpha_a - alpha_b)
     wrap = sweep - beta_a - beta_b
     wrapped = wrap > 0.0
 
-    # Straight segment.
+    # Straight segment. Its length and direction count only where the string does not wrap
+    # (the arm, the length and the travel directions take the wrapped values elsewhere), so
+    # the length (hypot: the string's slowest operation) is computed there only, 1 elsewhere.
     sx, sy = bx - ax, by - ay
-    s_len = np.hypot(sx, sy)
+    s_len = np.ones(np.broadcast_shapes(sx.shape, wrapped.shape))
+    np.hypot(sx, sy, out=s_len, where=~wrapped)
     s_safe = np.where(s_len > 0.0, s_len, 1.0)
     ux, uy = sx / s_safe, sy / s_safe
-    # Moment about O of a unit force at B pointing back to A: (B - O) x (A - B) / |AB|.
-    arm_straight = (pbx * (-uy) - pby * (-ux))
+    # Moment about O of a unit force at B pointing back to A: (B - O) x (A - B) / |AB|, i.e.
+    # pbx (-uy) - pby (-ux), written without the negations (the same value: rounding is
+    # symmetric, and x - x is +0 either way).
+    arm_straight = pby * ux - pbx * uy
 
     # Tangent - arc - tangent (StringSegment.length). Travel is clockwise about O, so the
     # tangent direction at the rim point of polar angle phi is (sin phi, -cos phi).
@@ -125,13 +140,21 @@ def _direction(wrapped, phi, ux, uy) -> tuple[np.ndarray, np.ndarray]:
     but the sines and cosines (float64 sin and cos are the string's slowest operations,
     evaluated element by element) only where the string wraps."""
     shape = wrapped.shape
-    x = np.array(ux) if np.shape(ux) == shape else np.array(np.broadcast_to(ux, shape))
-    y = np.array(uy) if np.shape(uy) == shape else np.array(np.broadcast_to(uy, shape))
+    x, y = _full(ux, shape), _full(uy, shape)
     if wrapped.any():
+        if np.shape(phi) != shape:  # one end fixed (:func:`cadgen.kinetics.torques._palm_point`):
+            phi = _full(phi, shape)  # sin and cos see a whole array, as they do for the other end
         np.sin(phi, out=x, where=wrapped)
         np.cos(phi, out=y, where=wrapped)
         np.negative(y, out=y, where=wrapped)
     return x, y
+
+
+def _full(a, shape) -> np.ndarray:
+    """A fresh C-ordered array of ``shape`` holding ``a`` (broadcast: an exact copy)."""
+    out = np.empty(shape)
+    out[...] = a
+    return out
 
 
 def _sweep(diff):

@@ -37,8 +37,8 @@ class Torques:
 
     fric1: np.ndarray  # flexor torque per newton of motor tension, moving regimes (friction)
     fric2: np.ndarray
-    free1: np.ndarray  # flexor torque per newton, frictionless (holding)
-    free2: np.ndarray
+    free1: np.ndarray | None  # flexor torque per newton, frictionless (holding; None: not asked for)
+    free2: np.ndarray | None
     passive1: np.ndarray  # joint springs + extensor (the whole torque at f = 0)
     passive2: np.ndarray
     flexor_length: np.ndarray | None  # mm, t0 to t3 along the path (None: not asked for)
@@ -67,22 +67,37 @@ def _columns(params):
 
 
 def _lengths(lengths, n):
+    """(L0, L1, L2) columns (N, 1), or (1, 1) when every design has the same lengths (then the
+    joint positions, which depend on the lengths and the poses only, are computed once per pose
+    instead of once per design and pose: the same values)."""
     arr = np.asarray(lengths, dtype=float)
     if arr.ndim == 1:
-        arr = np.broadcast_to(arr, (n, 3))
+        arr = arr.reshape(1, 3)
     return arr[:, 0:1], arr[:, 1:2], arr[:, 2:3]
 
 
+def _palm_point(j1x, t0x, t0y, th1):
+    """t0 in the palm frame, (j1x + t0x + 0 theta1, t0y + 0 theta1): the palm frame at J1 has
+    angle 0, so the point is the same at every pose. Where every theta1 is finite and of one sign
+    the zero 0 * theta1 is the same at every pose too, and the point is computed for the first
+    pose only (broadcasting against the others, the same values): the string past mandrel 1 then
+    does its t0 end's arithmetic once per design."""
+    first = th1[..., :1]
+    if first.size and np.all(np.signbit(th1) == np.signbit(first)) and np.all(np.isfinite(th1)):
+        th1 = first
+    return j1x + t0x + 0.0 * th1, t0y + 0.0 * th1
+
+
 def _routing_world(t0x, t0y, t1x, t1y, t2x, t2y, t3x, t3y, L0, L1, L2, th1, th2, *, t0: bool = True,
-                   t3: bool = True):
+                   t3: bool = True, t12: bool = True):
     """Joint positions and routing points t0..t3 in the palm frame (broadcasting arrays); without
-    ``t0`` / ``t3`` that point is None (not computed)."""
+    ``t0`` / ``t3`` / ``t12`` that point (t1 and t2 for ``t12``) is None (not computed)."""
     j1x = 0.5 * L0
     c1, s1 = np.cos(th1), np.sin(th1)
     j2x, j2y = j1x + L1 * c1, L1 * s1
-    p0 = (j1x + t0x + 0.0 * th1, t0y + 0.0 * th1) if t0 else None  # the palm frame at J1 has angle 0
-    p1 = (j2x + t1x * c1 - t1y * s1, j2y + t1x * s1 + t1y * c1)
-    p2 = (j2x + t2x * c1 - t2y * s1, j2y + t2x * s1 + t2y * c1)
+    p0 = _palm_point(j1x, t0x, t0y, th1) if t0 else None
+    p1 = (j2x + t1x * c1 - t1y * s1, j2y + t1x * s1 + t1y * c1) if t12 else None
+    p2 = (j2x + t2x * c1 - t2y * s1, j2y + t2x * s1 + t2y * c1) if t12 else None
     p3 = None
     if t3:
         phi2 = th1 + th2
@@ -105,7 +120,9 @@ def routing_points(params, lengths, theta1, theta2):
         th1, th2 = th1[None, :], th2[None, :]
     j1x, j2x, j2y, p0, p1, p2, p3 = _routing_world(t0x, t0y, t1x, t1y, t2x, t2y, t3x, t3y,
                                                    L0, L1, L2, th1, th2)
-    return j1x + 0.0 * th1, (j2x, j2y), [p0, p1, p2, p3]
+    shape = p1[0].shape
+    return (np.broadcast_to(j1x + 0.0 * th1, shape), (np.broadcast_to(j2x, shape), np.broadcast_to(j2y, shape)),
+            [(np.broadcast_to(p0[0], shape), np.broadcast_to(p0[1], shape)), p1, p2, p3])
 
 
 @dataclass(frozen=True)
@@ -206,15 +223,34 @@ def flexor_sides(params, lengths, theta1, theta2, *, entry=(0.0, 1.0), j1: bool 
     j2 = (segment past mandrel 2, turn at t2), None for a side not asked for, and d12 the t1-t2
     span. t1 and t2 both sit on the proximal link, so the J1 side depends on theta1 only and the
     J2 side on theta2 only (:mod:`cadgen.kinetics.envelop_set` computes them apart)."""
+    return flexor_sides_and_points(params, lengths, theta1, theta2, entry=entry, j1=j1, j2=j2)[:3]
+
+
+def flexor_sides_and_points(params, lengths, theta1, theta2, *, entry=(0.0, 1.0), j1: bool = True,
+                            j2: bool = True, span=None, j2_start=None):
+    """:func:`flexor_sides` plus the joints and routing points it placed and the t1-t2 span's
+    direction: ``(j1, j2, d12, (j1x, j2x, j2y, p0, p1, p2, p3), (ux, uy))`` as
+    :func:`_routing_world` returns the points (p0 None without the J1 side, p3 None without the
+    J2 side). ``span``: ``(p1, p2, (ux, uy))`` at these poses, when the caller has them (e.g.
+    gathered from a J1 side computed at the same theta1: they depend on theta1 only); d12 is then
+    None. ``j2_start``: :func:`~cadgen.kinetics.tendon.string_end` of t2 about J2 with r2 (also a
+    function of theta1 alone), when the caller has it."""
     (t0x, t0y, t1x, t1y, t2x, t2y, t3x, t3y, *_springs, r1, r2) = _columns(params)
     L0, L1, L2 = _lengths(lengths, t0x.shape[0])
     th1, th2 = _poses(theta1, theta2)
-    j1x, j2x, j2y, p0, (p1x, p1y), (p2x, p2y), p3 = _routing_world(
-        t0x, t0y, t1x, t1y, t2x, t2y, t3x, t3y, L0, L1, L2, th1, th2, t0=j1, t3=j2)
-    dx, dy = p2x - p1x, p2y - p1y
-    d12 = np.hypot(dx, dy)
-    d12_safe = np.where(d12 > 0, d12, 1.0)
-    ux, uy = dx / d12_safe, dy / d12_safe
+    points = _routing_world(t0x, t0y, t1x, t1y, t2x, t2y, t3x, t3y, L0, L1, L2, th1, th2, t0=j1, t3=j2,
+                            t12=span is None)
+    j1x, j2x, j2y, p0, _p1, _p2, p3 = points
+    if span is None:
+        (p1x, p1y), (p2x, p2y) = _p1, _p2
+        dx, dy = p2x - p1x, p2y - p1y
+        d12 = np.hypot(dx, dy)
+        d12_safe = np.where(d12 > 0, d12, 1.0)
+        ux, uy = dx / d12_safe, dy / d12_safe
+    else:
+        (p1x, p1y), (p2x, p2y), (ux, uy) = span
+        points = (j1x, j2x, j2y, p0, (p1x, p1y), (p2x, p2y), p3)
+        d12 = None
     side1 = side2 = None
     if j1:
         seg1 = string_past_disc(p0[0], p0[1], p1x, p1y, j1x, 0.0, r1)
@@ -223,9 +259,9 @@ def flexor_sides(params, lengths, theta1, theta2, *, entry=(0.0, 1.0), j1: bool 
         ex, ey = ex / norm, ey / norm
         side1 = (seg1, turn_angle(ex, ey, seg1.ua_x, seg1.ua_y), turn_angle(seg1.ub_x, seg1.ub_y, ux, uy))
     if j2:
-        seg2 = string_past_disc(p2x, p2y, p3[0], p3[1], j2x, j2y, r2)
+        seg2 = string_past_disc(p2x, p2y, p3[0], p3[1], j2x, j2y, r2, a_end=j2_start)
         side2 = (seg2, turn_angle(ux, uy, seg2.ua_x, seg2.ua_y))
-    return side1, side2, d12
+    return side1, side2, d12, points, (ux, uy)
 
 
 def passive_torques(springs, th1, th2, open_theta):
@@ -239,9 +275,11 @@ def passive_torques(springs, th1, th2, open_theta):
     return -k1 * (pre1 + d1) - f_ext * r1, -k2 * (pre2 + d2) - f_ext * r2, f_ext
 
 
-def torques_at(path: FlexorPath, *, mu: float, arm_correction: ArmCorrection | None = None) -> Torques:
+def torques_at(path: FlexorPath, *, mu: float, arm_correction: ArmCorrection | None = None,
+               holding: bool = True) -> Torques:
     """The torque components on ``path`` with capstan friction ``mu`` (negative: the tendon is
-    paid out); ``arm_correction`` replaces the model's flexor arms by a built finger's."""
+    paid out); ``arm_correction`` replaces the model's flexor arms by a built finger's; without
+    ``holding`` the frictionless torques (free1, free2) are left out (None)."""
     cut1 = capstan(path.angle1, mu)
     cut2 = cut1 * capstan(path.angle2, mu)
     arm1, arm2 = path.arm1, path.arm2
@@ -249,7 +287,7 @@ def torques_at(path: FlexorPath, *, mu: float, arm_correction: ArmCorrection | N
         arm1, arm2 = arm_correction.apply(path.theta1, path.theta2, arm1, arm2)
     return Torques(
         fric1=arm1 * cut1, fric2=arm2 * cut2,
-        free1=arm1 + 0.0 * arm2, free2=arm2 + 0.0 * arm1,
+        free1=arm1 + 0.0 * arm2 if holding else None, free2=arm2 + 0.0 * arm1 if holding else None,
         passive1=path.passive1, passive2=path.passive2,
         flexor_length=path.flexor_length,
         extensor_force=path.extensor_force,
