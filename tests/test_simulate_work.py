@@ -3,6 +3,7 @@ the closed-form circle contact, and the work cap."""
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -12,7 +13,10 @@ from cadgen.design import load_design
 from cadgen.dimensions.contact import link_contacts
 from cadgen.dimensions.objects import Profile
 from cadgen.dimensions.shapes import polygon_sdf
+from cadgen.kinetics.few_poses import FewPoseTorques
+from cadgen.simulate import finger as finger_module
 from cadgen.simulate import quasistatic
+from cadgen.simulate.finger import FingerModel
 from cadgen.simulate.quasistatic import simulate
 
 from .conftest import ROOT
@@ -58,3 +62,51 @@ def test_circle_contact_closed_form_matches_the_sampled_distance():
             sampled = polygon_sdf(np.array([[0.0, cy]]), pts[:, 0], pts[:, 1])[0].min() - 25.0 - w / 2
             assert c.gap_mm <= sampled + 1e-12
             assert c.gap_mm == pytest.approx(sampled, abs=1e-6)
+
+
+def _unmemoized(self, theta1, theta2, mu):
+    return self._torques.torques(theta1, theta2, mu)
+
+
+@pytest.mark.parametrize("obj", [None, "circle:60"])
+def test_memoized_torques_give_the_same_simulation_bit_for_bit(obj, monkeypatch):
+    """A finger evaluates each set of poses once (FingerModel._eval keeps them); the whole record,
+    every step's pose, forces and tensions, is the same as when every call is computed afresh,
+    and most calls are repeats."""
+    design = load_design(PIPELINE_DESIGN)
+    memo = simulate(design, obj, f_max_n=20.0, steps=60).to_json()
+    calls = {"n": 0}
+
+    def counted(self, theta1, theta2, mu):
+        calls["n"] += 1
+        return _unmemoized(self, theta1, theta2, mu)
+
+    monkeypatch.setattr(FingerModel, "_eval", counted)
+    fresh = simulate(design, obj, f_max_n=20.0, steps=60).to_json()
+    assert json.dumps(memo, sort_keys=True) == json.dumps(fresh, sort_keys=True)
+    monkeypatch.undo()
+    finger = FingerModel.of(design)
+    distinct = {"n": 0}
+    real = FewPoseTorques.torques
+
+    def counted_new(self, theta1, theta2, mu):
+        distinct["n"] += 1
+        return real(self, theta1, theta2, mu)
+
+    monkeypatch.setattr(FewPoseTorques, "torques", counted_new)
+    monkeypatch.setattr(quasistatic.FingerModel, "of", classmethod(lambda cls, d: finger))
+    simulate(design, obj, f_max_n=20.0, steps=60)
+    assert distinct["n"] < 0.5 * calls["n"], (distinct, calls)
+
+
+def test_memo_is_bounded_and_keyed_on_the_poses_and_friction(monkeypatch):
+    monkeypatch.setattr(finger_module, "MEMO_POSES", 3)
+    finger = FingerModel.of(load_design(PIPELINE_DESIGN))
+    a = finger._eval(0.5, 1.0, 0.1)
+    assert finger._eval(0.5, 1.0, 0.1) is a
+    assert finger._eval(0.5, 1.0, -0.1) is not a  # another regime
+    assert finger._eval(np.array([0.5, 0.6]), np.array([1.0, 1.0]), 0.1).fric1.shape == (1, 2)
+    assert len(finger._seen) == 3
+    finger._eval(0.7, 1.0, 0.1)  # full: starts over
+    assert len(finger._seen) == 1
+    assert finger._eval(0.5, 1.0, 0.1).fric1[0, 0] == a.fric1[0, 0]

@@ -35,6 +35,7 @@ FD_STEP_RAD = 1e-6  # central differences of the torque field
 CONTACT_RANGE_MM = 7.0  # contacts farther than this cannot close within one flow step (3 deg x 118 mm = 6.2 mm)
 
 CLOSING, OPENING = "closing", "opening"
+MEMO_POSES = 4096  # torque evaluations a finger keeps (a ramp needs ~2000 distinct ones)
 
 
 @dataclass(frozen=True)
@@ -71,8 +72,24 @@ class FingerModel:
     def _torques(self) -> FewPoseTorques:
         return FewPoseTorques(self.params, self.lengths_mm, entry=self.entry, open_theta=self.open_theta)
 
+    @cached_property
+    def _seen(self) -> dict:
+        """The torques already evaluated, by (theta1 values, theta2 values, mu)."""
+        return {}
+
     def _eval(self, theta1, theta2, mu):
-        return self._torques.torques(theta1, theta2, mu)
+        """The torques at the poses, each set of poses evaluated once: a simulation asks again and
+        again for the same ones (the static band, the flexor length and the torque field at the
+        pose a step rests at: three in four calls repeat one). The values are a pure function of
+        the poses, and callers only read them, so a repeat gets the very same object."""
+        key = (tuple(np.atleast_1d(theta1).tolist()), tuple(np.atleast_1d(theta2).tolist()), float(mu))
+        seen = self._seen
+        tq = seen.get(key)
+        if tq is None:
+            if len(seen) >= MEMO_POSES:
+                seen.clear()
+            tq = seen[key] = self._torques.torques(theta1, theta2, mu)
+        return tq
 
     def torque_field(self, force_n: float, regime: str):
         """tau(theta) -> (tau (2,), J (2, 2)) with the motor pulling ``force_n`` while the tendon
