@@ -132,3 +132,43 @@ def test_shipped_xml_closes_parallel_and_reopens_under_a_plain_ramp(searched, tm
     assert stroke.sum() > 10
     assert np.abs(right[stroke].sum(axis=1) - 90.0).max() < 1.0
     assert np.abs(right[-1] - right[0]).max() < 0.5  # reopened
+
+
+def test_the_ramps_step_reaches_the_equilibria_of_gripper_xmls_step(searched, tmp_path, monkeypatch):
+    """The check steps at ramp.TIMESTEP_S, twice gripper.xml's step, with its clocks in model
+    time: the frictionless free ramp read at gripper.xml's own step (0.1 ms, the chunk and the
+    level limit the same in seconds) gives the same onset, reopening force and peak pose, and a
+    parallel error and largest jump within a few thousandths of a degree, in twice the steps.
+    And the step keeps MuJoCo's rule for the stiffest constraints (time constant >= 2 steps),
+    so their stiffness is not changed."""
+    import mujoco
+
+    from cadgen.simexport import mjcf, ramp
+    from cadgen.simexport.files import export_folder
+    from cadgen.simexport.verify import _trace_figures
+
+    assert float(mjcf.SOLREF.split()[0]) >= 2.0 * ramp.TIMESTEP_S
+    assert ramp.TIMESTEP_S == pytest.approx(2.0 * mjcf.TIMESTEP_S)
+    assert ramp.CHUNK_STEPS * ramp.TIMESTEP_S == pytest.approx(ramp.CHUNK_S)
+    assert ramp.MAX_LEVEL_STEPS * ramp.TIMESTEP_S == pytest.approx(ramp.MAX_LEVEL_S)
+    export_folder(searched, tmp_path / "sim")
+    xml = tmp_path / "sim" / "gripper.xml"
+    lo2 = float(mujoco.MjModel.from_xml_path(str(xml)).jnt_range[1][0])
+    f_max = searched.model.f_envel_n
+
+    def ramp_figures():
+        trace = ramp.run_ramp(mujoco.MjModel.from_xml_path(str(xml)), f_max_n=f_max)
+        return trace.steps, _trace_figures(trace, lo2, False)
+
+    steps, coarse = ramp_figures()
+    fine_dt = mjcf.TIMESTEP_S
+    monkeypatch.setattr(ramp, "TIMESTEP_S", fine_dt)
+    monkeypatch.setattr(ramp, "CHUNK_STEPS", round(ramp.CHUNK_S / fine_dt))
+    monkeypatch.setattr(ramp, "MAX_LEVEL_STEPS", round(ramp.MAX_LEVEL_S / fine_dt))
+    fine_steps, fine = ramp_figures()
+    assert 1.8 * steps <= fine_steps <= 2.2 * steps
+    assert (coarse.closing_onset_n, coarse.reopen_n, coarse.returns_open) == \
+        (fine.closing_onset_n, fine.reopen_n, fine.returns_open)
+    assert coarse.peak_pose_deg == pytest.approx(fine.peak_pose_deg, abs=0.01)
+    assert coarse.parallel_error_deg == pytest.approx(fine.parallel_error_deg, abs=0.005)
+    assert coarse.max_theta1_jump_deg == pytest.approx(fine.max_theta1_jump_deg, abs=0.01)

@@ -2,9 +2,16 @@
 at each level the model is stepped until it comes to rest (or a time limit), so the record is a
 sequence of equilibria like the quasi-static simulation's, reached by MuJoCo's own dynamics.
 
-Settings of the check, not of gripper.xml: gravity off (the quasi-static model has none) and a
+Settings of the check, not of gripper.xml: gravity off (the quasi-static model has none), a
 joint armature added (inertia does not change an equilibrium; it only lets the model settle in
-fewer steps).
+fewer steps) and a time step of TIMESTEP_S, twice gripper.xml's. An equilibrium does not depend
+on the integrator's step either, and the ramp's clocks are model time (a rest check and capstan
+update every CHUNK_S, at most MAX_LEVEL_S per level), so a level that does not come to rest (the
+slow parallel stroke) is the same motion read at the same moment. The step stays within MuJoCo's
+rule for its stiffest constraints (solref time constant 0.5 ms >= 2 steps), so stops, cables and
+contacts keep their stiffness. Against 0.1 ms steps on the pipeline's design: every onset,
+reopening force, peak pose, outcome and 110-degree force the same, the parallel error 0.0975 ->
+0.0973 deg, the largest theta1 jump within 0.002 deg; half the steps.
 
 Capstan losses: MuJoCo has no friction where a tendon passes a site or wraps a cylinder, so the
 MJCF's flexors are frictionless. With a ``capstan`` the ramp adds, every CHUNK_STEPS steps, the
@@ -26,11 +33,13 @@ from ..kinetics.few_poses import FewPoseTorques
 
 #: Tendon force step between levels (N); the "largest jump in theta1 per 0.1 N" is read from it.
 LEVEL_N = 0.1
-CHUNK_STEPS = 40  # steps between rest checks
-MAX_LEVEL_STEPS = 4000  # time limit per level (0.4 s of model time)
+TIMESTEP_S = 2e-4
+CHUNK_S = 4e-3  # model time between rest checks (and capstan updates)
+MAX_LEVEL_S = 0.4  # time limit per level
+CHUNK_STEPS = round(CHUNK_S / TIMESTEP_S)  # 20
+MAX_LEVEL_STEPS = round(MAX_LEVEL_S / TIMESTEP_S)  # 2000
 REST_RAD_PER_S = 2e-3  # joint speed below which the model is at rest
 ARMATURE_KGM2 = 2e-6
-TIMESTEP_S = 1e-4
 SIDES = ("right", "left")
 
 
