@@ -172,3 +172,25 @@ def test_the_ramps_step_reaches_the_equilibria_of_gripper_xmls_step(searched, tm
     assert coarse.peak_pose_deg == pytest.approx(fine.peak_pose_deg, abs=0.01)
     assert coarse.parallel_error_deg == pytest.approx(fine.parallel_error_deg, abs=0.005)
     assert coarse.max_theta1_jump_deg == pytest.approx(fine.max_theta1_jump_deg, abs=0.01)
+
+
+def test_the_stage_draws_the_grasp_beside_the_runs_and_reports_the_same_figures(searched, verified, tmp_path):
+    """The verify stage runs the grasp's ramp in its pictures job, beside the other runs: its
+    verify.json has the very figures run_verify gives for the same gripper.xml, in the same
+    order, and the grasp picture (at that ramp's peak pose) sits between the assembly's open and
+    closed pictures and the parts'."""
+    from cadgen.simexport.files import export_folder
+    from cadgen.simexport.stage import RENDER_DIR, verify_stage
+
+    result, _cpu, _out = verified
+    export_folder(searched, tmp_path)
+    data, files = verify_stage(searched, tmp_path, log=lambda _line: None)
+    assert data["runs"] == result.to_json()["runs"]
+    assert [list(r) for r in data["runs"].values()] == [list(r) for r in result.to_json()["runs"].values()]
+    assert data["targets"] == result.to_json()["targets"]
+    assert json.loads((tmp_path / "verify.json").read_text()) == result.to_json()
+    pictures = [f.removeprefix(RENDER_DIR + "/") for f in files[1:]]
+    if data["renderer"] == "mujoco":
+        assert pictures == ["assembly_open.png", "assembly_closed.png", "assembly_grasp_circle60.png",
+                            "palm.png", "proximal_link.png", "distal_link.png"]
+    assert all((tmp_path / f).is_file() for f in files)
