@@ -71,3 +71,54 @@ def test_the_index_belongs_to_its_mesh():
     assert not inside.contains(b, [5.0, 2.0, 1.0])[0]
     assert inside.contains(b, [25.0, 2.0, 1.0])[0]
 
+
+
+def test_only_points_within_the_box_are_ray_tested(monkeypatch):
+    """A point beyond the mesh's bounding box is outside a closed mesh: it is not ray-tested, and
+    the answers (points just outside each face of the box, on it, and inside) are brute force's."""
+    mesh = to_trimesh(part_like_solid())
+    index = inside.ray_index(mesh)
+    lo, hi = index.box_lo, index.box_hi
+    mid = 0.5 * (lo + hi)
+    pts = [mid]
+    for k in range(3):
+        for edge, step in ((lo, -1e-9), (hi, 1e-9), (lo, 0.0), (hi, 0.0)):
+            p = mid.copy()
+            p[k] = edge[k] + step
+            pts.append(p)
+    pts = np.vstack([pts, np.random.default_rng(3).uniform(lo - 5.0, hi + 5.0, (400, 3))])
+    tested = []
+    real = inside.RayIndex._contains
+    monkeypatch.setattr(inside.RayIndex, "_contains", lambda self, p: tested.append(len(p)) or real(self, p))
+    got = inside.contains(mesh, pts)
+    assert np.array_equal(got, brute_force(mesh, pts))
+    within = np.all((pts >= lo) & (pts <= hi), axis=1)
+    assert tested == [int(within.sum())] and within.sum() < len(pts)
+
+
+def one_ring(center, axis, radius, n):
+    """One ring, one vector at a time (the reference for the batched rings)."""
+    axis = np.asarray(axis, float) / np.linalg.norm(axis)
+    helper = np.array([0.0, 0.0, 1.0]) if abs(axis[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    u = np.cross(axis, helper)
+    u /= np.linalg.norm(u)
+    v = np.cross(axis, u)
+    a = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
+    return np.asarray(center) + radius * (np.outer(np.cos(a), u) + np.outer(np.sin(a), v))
+
+
+def test_rings_are_each_ring_one_at_a_time_bit_for_bit():
+    """The batched rings (and ring_points) are the one-ring values exactly (axes near z take the
+    other helper)."""
+    from cadgen.geometry.validate import ring_points, rings
+
+    rng = np.random.default_rng(11)
+    centres = rng.uniform(-50, 50, (200, 3))
+    axes = rng.normal(size=(200, 3))
+    axes[::7] = [0.01, -0.02, 1.0]  # |z| >= 0.9 after normalising
+    radii = rng.uniform(0.1, 3.0, 200)
+    one = np.vstack([one_ring(c, a, 0.7, 12) for c, a in zip(centres, axes)])
+    assert np.array_equal(rings(centres, axes, 0.7, 12), one)
+    each = np.vstack([one_ring(c, a, r, 16) for c, a, r in zip(centres, axes, radii)])
+    assert np.array_equal(rings(centres, axes, radii, 16), each)
+    assert np.array_equal(ring_points(centres[3], axes[3], radii[3], 16), each[48:64])

@@ -44,7 +44,7 @@ from .parts import (CONSTRAINT_ANCHOR_DEPTH_MM, M3_HEAD_D_MM, M3_HEAD_H_MM, M3_N
                     PAD_RECESS_MM, Hardware, _distal_flexor, _proximal_flexor, geometry, joint_legs,
                     mandrel_sweep_solid, pad_intervals, palm_aux_layout)
 from .inside import contains
-from .validate import ring_points
+from .validate import rings
 
 #: Largest volume a swept insertion path may share with the printed parts (mm^3): tessellation
 #: noise only, a real obstruction of a bought part is orders of magnitude larger.
@@ -264,7 +264,7 @@ def check_tendons(design: Design, hw: Hardware, meshes: dict) -> int:
     r = design.fabrication.tendon_diameter_mm / 2 - SWEEP_INSET_MM
     paths = tendon_paths_in_parts(design, hw)
     for part, name, centres, axes in paths:
-        pts = np.vstack([ring_points(c, a, r, 8) for c, a in zip(centres, axes)] + [centres])
+        pts = np.vstack([rings(centres, axes, r, 8), centres])
         inside = contains(meshes[part], pts)
         if inside.any():
             p = pts[int(np.argmax(inside))]

@@ -28,7 +28,7 @@ from .parts import (EXTENSOR_BEND_MM, M3_CLEAR_MM, M3_HEAD_D_MM, M3_HEAD_H_MM, M
 from .exits import line_of, post_shift
 from .constraint_cams import ANCHOR_TAP_R_MM, PLATE_TAP_DEPTH_MM, PLATE_TAP_R_MM, cam_plate_layout, constraint_layout
 from .inside import contains
-from .validate import ring_points
+from .validate import rings
 
 #: Spacing of the centre-line samples along a bore (mm).
 SAMPLE_STEP_MM = 1.0
@@ -237,9 +237,9 @@ def check_channel_walls(design: Design, hw: Hardware, meshes: dict[str, trimesh.
         if not empty.all():
             p = b.centres[~empty][0]
             raise StageError("build", f"{b.part}: {b.feature} is blocked at ({p[0]:.2f}, {p[1]:.2f}, {p[2]:.2f}) mm")
-        pts = [ring_points(c, a, r + dr, RING_POINTS)
-               for c, a, r in zip(b.centres, b.axes, b.radii) for dr in (wall / 2, wall - 0.02)]
-        pts = np.vstack(pts)
+        steps = (wall / 2, wall - 0.02)
+        pts = rings(np.repeat(b.centres, len(steps), axis=0), np.repeat(b.axes, len(steps), axis=0),
+                    [r + dr for r in b.radii for dr in steps], RING_POINTS)
         keep = np.ones(len(pts), dtype=bool)
         for opening in b.openings:
             keep &= ~opening(pts)

@@ -23,7 +23,7 @@ from ..errors import StageError
 from .constraint_cams import ConstraintLayout, constraint_layout
 from .constraint_path import SAMPLES_PER_DEG
 from .inside import contains
-from .validate import ring_points
+from .validate import rings as ring_sets
 
 #: Spacing of the samples along the line (mm) and along its arcs (rad).
 STEP_MM = 0.5
@@ -113,7 +113,7 @@ def check_constraint_line(design: Design, geo, meshes: dict[str, trimesh.Trimesh
                   "distal_link": (tuple(j2), t1 + t2), "constraint_cam_j2": (tuple(j2), t1 + t2)}
         for where, pts in line_pieces(cl, j1_x, L1, t1, t2, tie_length):
             axes = np.gradient(pts, axis=0)
-            rings = np.vstack([pts] + [ring_points(p, ax, r, RING_POINTS) for p, ax in zip(pts, axes)])
+            rings = np.vstack([pts, ring_sets(pts, axes, r, RING_POINTS)])
             for part, (origin, angle) in frames.items():
                 if part not in meshes or part not in NEAR[where]:
                     continue

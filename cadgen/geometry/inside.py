@@ -75,6 +75,9 @@ class RayIndex:
 
     def __init__(self, mesh: trimesh.Trimesh):
         tri = np.asarray(mesh.triangles, dtype=float)
+        flat = tri.reshape(-1, 3)
+        self.box_lo = flat.min(axis=0) if len(flat) else np.full(3, np.inf)
+        self.box_hi = flat.max(axis=0) if len(flat) else np.full(3, -np.inf)
         v0, e1, e2 = tri[:, 0], tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
         pvec = np.cross(RAY, e2)
         det = np.einsum("ij,ij->i", e1, pvec)
@@ -99,8 +102,21 @@ class RayIndex:
             self.grids.append(_Grid(origin, self.base * LEVEL_RATIO ** int(k), lo[ids], hi[ids], ids))
 
     def contains(self, pts: np.ndarray) -> np.ndarray:
+        """Which points lie inside. A point beyond the mesh's bounding box is outside a closed
+        mesh whatever its ray crosses, so only the points within the box are tested (most of the
+        gate's: the constraint line's rings keep clear of most parts' boxes)."""
         out = np.zeros(len(pts), dtype=bool)
         if not self.grids or len(pts) == 0:
+            return out
+        boxed = np.flatnonzero(np.all((pts >= self.box_lo) & (pts <= self.box_hi), axis=1))
+        if len(boxed) < len(pts):
+            out[boxed] = self._contains(pts[boxed])
+            return out
+        return self._contains(pts)
+
+    def _contains(self, pts: np.ndarray) -> np.ndarray:
+        out = np.zeros(len(pts), dtype=bool)
+        if len(pts) == 0:
             return out
         uv = np.stack([pts @ self.a, pts @ self.b], axis=-1)
         # Neighbouring points together: sorted by their finest-grid cell, in chunks.

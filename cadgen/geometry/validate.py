@@ -67,13 +67,25 @@ def routing_points(design: Design) -> dict[str, tuple[str, np.ndarray, np.ndarra
 
 def ring_points(center, axis, radius: float, n: int = 16) -> np.ndarray:
     """n points on a circle of ``radius`` about ``center`` (3D) in the plane normal to ``axis``."""
-    axis = np.asarray(axis, float) / np.linalg.norm(axis)
-    helper = np.array([0.0, 0.0, 1.0]) if abs(axis[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
-    u = np.cross(axis, helper)
-    u /= np.linalg.norm(u)
-    v = np.cross(axis, u)
+    return rings(np.asarray(center, float)[None, :], np.asarray(axis, float)[None, :], radius, n)
+
+
+def rings(centers, axes, radius, n: int = 16) -> np.ndarray:
+    """:func:`ring_points` about each of ``centers`` ((m, 3)) normal to its row of ``axes``, of
+    ``radius`` (one, or one per ring), ring after ring ((m n, 3)), in one go: the gate samples
+    thousands of rings. Every value is the one
+    a single ring gets: the same element-wise operations, and each vector's length from
+    ``np.linalg.norm`` of that vector alone (a batched sum of squares may round differently)."""
+    centers, axes = np.asarray(centers, float), np.asarray(axes, float)
+    axes = axes / np.array([np.linalg.norm(a) for a in axes]).reshape(-1, 1)
+    helper = np.where((np.abs(axes[:, 2]) < 0.9)[:, None], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0])
+    u = np.cross(axes, helper)
+    u = u / np.array([np.linalg.norm(w) for w in u]).reshape(-1, 1)
+    v = np.cross(axes, u)
     a = np.linspace(0.0, 2 * math.pi, n, endpoint=False)
-    return np.asarray(center) + radius * (np.outer(np.cos(a), u) + np.outer(np.sin(a), v))
+    ca, sa = np.cos(a)[None, :, None], np.sin(a)[None, :, None]
+    r = np.broadcast_to(np.asarray(radius, float), (len(centers),))[:, None, None]
+    return (centers[:, None, :] + r * (ca * u[:, None, :] + sa * v[:, None, :])).reshape(-1, 3)
 
 
 def check_routing_walls(design: Design, hw: Hardware, meshes: dict[str, trimesh.Trimesh]) -> None:
