@@ -72,27 +72,48 @@ def _mesh(solid: Manifold) -> trimesh.Trimesh:
 
 def measure(mesh: trimesh.Trimesh, rot: np.ndarray) -> tuple[float, float, bool]:
     """(bed contact, overhang area, supports needed) of ``mesh`` turned by ``rot`` onto z = 0."""
-    v = mesh.vertices @ rot.T
-    z0 = float(v[:, 2].min())
-    tri = v[mesh.faces]
-    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    area2 = np.linalg.norm(n, axis=1)
-    nz = np.where(area2 > 0, n[:, 2] / np.where(area2 > 0, area2, 1.0), 0.0)
-    area = area2 / 2
-    on_bed = (np.abs(tri[:, :, 2] - z0) <= BED_TOL_MM).all(axis=1) & (nz < -0.999999)
-    over = (nz < -np.cos(np.radians(OVERHANG_DEG))) & ~on_bed
-    needed = False
-    if over.any():
-        idx = np.nonzero(over)[0]
-        adj = mesh.face_adjacency
-        keep = over[adj[:, 0]] & over[adj[:, 1]]
-        groups = trimesh.graph.connected_components(adj[keep], nodes=idx, min_len=1)
-        for g in groups:
-            pts = tri[np.asarray(g)].reshape(-1, 3)[:, :2]
-            if _min_width(pts) > BRIDGE_MM:
-                needed = True
-                break
-    return float(area[on_bed].sum()), float(area[over].sum()), needed
+    return _Arrays(mesh).measure(rot)
+
+
+class _Arrays:
+    """A mesh's vertices, faces and (when first needed) face adjacency as plain arrays, read once:
+    every read of a trimesh property re-hashes the mesh to validate its cache (most of the
+    orientation's time, over a part's dozen candidates)."""
+
+    def __init__(self, mesh: trimesh.Trimesh):
+        self.mesh = mesh
+        self.vertices = np.asarray(mesh.vertices).view(np.ndarray)
+        self.faces = np.asarray(mesh.faces).view(np.ndarray)
+        self._adjacency = None
+
+    @property
+    def adjacency(self) -> np.ndarray:
+        if self._adjacency is None:
+            self._adjacency = np.asarray(self.mesh.face_adjacency).view(np.ndarray)
+        return self._adjacency
+
+    def measure(self, rot: np.ndarray) -> tuple[float, float, bool]:
+        v = self.vertices @ rot.T
+        z0 = float(v[:, 2].min())
+        tri = v[self.faces]
+        n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        area2 = np.linalg.norm(n, axis=1)
+        nz = np.where(area2 > 0, n[:, 2] / np.where(area2 > 0, area2, 1.0), 0.0)
+        area = area2 / 2
+        on_bed = (np.abs(tri[:, :, 2] - z0) <= BED_TOL_MM).all(axis=1) & (nz < -0.999999)
+        over = (nz < -np.cos(np.radians(OVERHANG_DEG))) & ~on_bed
+        needed = False
+        if over.any():
+            idx = np.nonzero(over)[0]
+            adj = self.adjacency
+            keep = over[adj[:, 0]] & over[adj[:, 1]]
+            groups = trimesh.graph.connected_components(adj[keep], nodes=idx, min_len=1)
+            for g in groups:
+                pts = tri[np.asarray(g)].reshape(-1, 3)[:, :2]
+                if _min_width(pts) > BRIDGE_MM:
+                    needed = True
+                    break
+        return float(area[on_bed].sum()), float(area[over].sum()), needed
 
 
 def _min_width(pts: np.ndarray) -> float:
@@ -106,13 +127,15 @@ def _min_width(pts: np.ndarray) -> float:
 def choose(solid: Manifold) -> Orientation:
     """The print orientation of ``solid`` (see the module docstring)."""
     mesh = _mesh(solid)
+    arrays = _Arrays(mesh)
+    verts, faces, facets = arrays.vertices, arrays.faces, mesh.facets
     normals, areas = mesh.facets_normal, mesh.facets_area
     order = np.argsort(-np.asarray(areas), kind="stable")
     cands = []
     for k in order:
         nrm = normals[k]
-        plane = float(mesh.vertices[mesh.faces[mesh.facets[k][0]][0]] @ nrm)
-        if plane < float((mesh.vertices @ nrm).max()) - BED_TOL_MM:
+        plane = float(verts[faces[facets[k][0]][0]] @ nrm)
+        if plane < float((verts @ nrm).max()) - BED_TOL_MM:
             continue  # something of the part lies beyond this face: it cannot rest on it
         if any(np.dot(nrm, c) > 0.999999 for c in cands):
             continue
@@ -125,7 +148,7 @@ def choose(solid: Manifold) -> Orientation:
     measured = []
     for i, nrm in enumerate(cands):
         rot = rotation_to(nrm, [0.0, 0.0, -1.0])
-        measured.append((rot, *measure(mesh, rot), i))
+        measured.append((rot, *arrays.measure(rot), i))
     largest = max(m[1] for m in measured)
     best = None
     for rot, contact, over, needed, i in measured:
