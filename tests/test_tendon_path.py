@@ -209,3 +209,14 @@ def test_gcode_estimates_are_read_from_the_slicers_comments():
            "; estimated printing time (normal mode) = 1h 13m 51s\n"
     assert parse_gcode(text) == {"filament_mm": 1229.53, "filament_cm3": 2.96,
                                  "print_time_s": 3600 + 13 * 60 + 51, "print_time": "1h 13m 51s"}
+
+
+def test_wrapped_turns_of_an_array_are_each_angles_bit_for_bit():
+    """The posts' turn margins wrap all free directions at once: every value is the one the
+    scalar wrap gives (the exit fit, and so the STLs, depend on them)."""
+    rng = np.random.default_rng(5)
+    free = np.concatenate([rng.uniform(-12.0, 12.0, 50_000), [math.pi, -math.pi, 0.0, 3 * math.pi, -1e-300]])
+    for g in (0.0, 1.234, -2.9, math.pi, -math.pi, 7.5):
+        each = np.array([X._wrap(a - g) for a in free])
+        assert np.array_equal(X._wrap(free - g).view(np.int64), each.view(np.int64))
+        assert X._turn_margin(free, g, -1) == float(np.min(-1 * each))

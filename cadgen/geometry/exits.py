@@ -76,7 +76,8 @@ def _ang(v) -> float:
     return math.atan2(float(v[1]), float(v[0]))
 
 
-def _wrap(a: float) -> float:
+def _wrap(a):
+    """Angle(s) wrapped into [-pi, pi) (a float, or an array element-wise with the same values)."""
     return (a + math.pi) % (2 * math.pi) - math.pi
 
 
@@ -157,7 +158,7 @@ def _place(name: str, part: str, point, g: float, free: np.ndarray, radius: floa
     the free span would run straight along the channel at some pose, ``strict`` raises; otherwise
     the post goes on the side of the larger turns (a first guess, for t1 and t2 whose shared bore
     is then turned by the fit until the line bends one way)."""
-    turns = np.array([_wrap(a - g) for a in np.asarray(free, dtype=float)])
+    turns = _wrap(np.asarray(free, dtype=float) - g)
     turn_lo, turn_hi = float(turns.min()), float(turns.max())
     lo, hi = g + turn_lo, g + turn_hi
     if turn_lo > 0.0 and turn_hi > 0.0:
@@ -301,7 +302,7 @@ def _miss_fn(ex_a: Exit, ex_b: Exit, offset_a, offset_b):
 def _turn_margin(free: np.ndarray, g: float, side: int) -> float:
     """How far (rad) the free directions keep from turning the wrong way about g (negative: they
     straddle it)."""
-    turns = np.array([_wrap(a - g) for a in free])
+    turns = _wrap(np.asarray(free, dtype=float) - g)
     return float(np.min(side * turns))
 
 
