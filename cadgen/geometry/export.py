@@ -55,8 +55,14 @@ class Gate:
 
     Building it runs the solids' own checks; the checks after them are independent jobs
     (:attr:`jobs`, for :func:`cadgen.parallel.run_jobs`, each returning its result or the
-    user-facing error it raised), and :meth:`summary` of their outcomes raises the first failing
-    one in job order, as if they had run one after the other."""
+    user-facing error it raised), the longest first (RUN_ORDER: a free worker takes the next, so
+    no worker is left with a long one at the end), and :meth:`summary` of their outcomes raises
+    the first failing one in the checks' own order, as if they had run one after the other."""
+
+    #: The checks (by their place in the list below) in the order the jobs run: the assembly
+    #: check (~0.85 s CPU on the pipeline's design), as built (0.55), the constraint line (0.45),
+    #: interference (0.37), channel walls (0.17), then the small ones.
+    RUN_ORDER = (8, 6, 7, 5, 2, 1, 0, 3, 4)
 
     def __init__(self, design: Design, assembly: Assembly):
         check_palm_flexor_layout(design, assembly.hardware)
@@ -64,18 +70,23 @@ class Gate:
         self.meshes = meshes = {name: check_solid(name, s) for name, s in self.solids.items()}
         hw = assembly.hardware
         bodies = bodies_with_mandrels(design, assembly)
-        self.jobs = [partial(_outcome, check_exit_posts, design, hw, meshes),
-                     partial(_outcome, check_joint_walls, design, hw, meshes),
-                     partial(_outcome, check_channel_walls, design, hw, meshes),
-                     partial(_outcome, check_mandrels_seated, design, self.solids),
-                     partial(_outcome, check_mandrel_keys, design, hw),
-                     partial(_outcome, check_interference, design, hw, bodies),
-                     partial(_outcome, _as_built_checked, design, assembly),
-                     partial(_outcome, _constraint_checked, design, hw, meshes),
-                     partial(_outcome, assembly_check, design, assembly, self.solids, meshes)]
+        checks = [partial(_outcome, check_exit_posts, design, hw, meshes),
+                  partial(_outcome, check_joint_walls, design, hw, meshes),
+                  partial(_outcome, check_channel_walls, design, hw, meshes),
+                  partial(_outcome, check_mandrels_seated, design, self.solids),
+                  partial(_outcome, check_mandrel_keys, design, hw),
+                  partial(_outcome, check_interference, design, hw, bodies),
+                  partial(_outcome, _as_built_checked, design, assembly),
+                  partial(_outcome, _constraint_checked, design, hw, meshes),
+                  partial(_outcome, assembly_check, design, assembly, self.solids, meshes)]
+        self.jobs = [checks[i] for i in self.RUN_ORDER]
 
     def summary(self, outcomes: list) -> dict:
-        """What the checks measured (``outcomes``: the jobs' results, in job order)."""
+        """What the checks measured (``outcomes``: the jobs' results, in :attr:`jobs` order)."""
+        by_check = [None] * len(outcomes)
+        for i, outcome in zip(self.RUN_ORDER, outcomes):
+            by_check[i] = outcome
+        outcomes = by_check
         for outcome in outcomes:
             if isinstance(outcome, CadgenError):
                 raise outcome
