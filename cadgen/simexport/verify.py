@@ -221,7 +221,8 @@ def _joint_limits(xml: Path) -> tuple[tuple[float, float], float]:
 
 def verify_jobs(design: Design, xml: Path, objects=OBJECTS) -> list[VerifyJob]:
     """The check's runs on ``xml``, independent of each other (so they can run on several
-    workers), the slowest first: MuJoCo with capstan losses, MuJoCo frictionless, quasi-static."""
+    workers), the slowest first: MuJoCo with capstan losses, MuJoCo frictionless, quasi-static,
+    and last the finger hanging under gravity (GRAVITY_REST, a pose rather than a run)."""
     f_max = design.model.f_envel_n
     frictionless = dataclasses.replace(design, model=dataclasses.replace(design.model, mu=0.0))
     open_theta, lo2 = _joint_limits(xml)
@@ -234,14 +235,26 @@ def verify_jobs(design: Design, xml: Path, objects=OBJECTS) -> list[VerifyJob]:
              for label, obj in labelled]
     jobs += [VerifyJob(label, "quasistatic", partial(_quasistatic, design, obj, f_max)) for label, obj in labelled]
     jobs.append(VerifyJob("free", "quasistatic_frictionless", partial(_quasistatic, frictionless, None, f_max)))
+    jobs.append(VerifyJob("free", GRAVITY_REST, partial(_gravity_rest, xml)))
     return jobs
+
+
+GRAVITY_REST = "gravity_rest"  # the job of the unloaded finger hanging under gravity (not a run)
+
+
+def _gravity_rest(xml: Path) -> tuple[float, float]:
+    return rest_under_gravity(mujoco.MjModel.from_xml_path(str(xml)))
 
 
 def verify_result(design: Design, xml: Path, jobs: list[VerifyJob], outputs: list) -> VerifyResult:
     """verify.json's record from the jobs' outputs (in job order)."""
     runs: dict[str, dict] = {}
     outcomes: dict[str, str] = {}
+    hanging = None
     for job, out in zip(jobs, outputs):
+        if job.variant == GRAVITY_REST:
+            hanging = out
+            continue
         if job.variant == "quasistatic":
             out, outcomes[job.label] = out
         elif job.variant == "quasistatic_frictionless":
@@ -250,7 +263,8 @@ def verify_result(design: Design, xml: Path, jobs: list[VerifyJob], outputs: lis
     order = ("mujoco", "mujoco_frictionless", "quasistatic", "quasistatic_frictionless")
     runs = {label: {v: r[v] for v in order if v in r} for label, r in runs.items()}
     f_max = design.model.f_envel_n
-    hanging = rest_under_gravity(mujoco.MjModel.from_xml_path(str(xml)))
+    if hanging is None:
+        hanging = _gravity_rest(xml)
     return VerifyResult(
         design=design.name, mujoco_version=mujoco.__version__, runs=runs, simulate_outcomes=outcomes,
         targets=_targets(runs, outcomes),
