@@ -66,6 +66,6 @@ def _pictures(design: Design, xml: Path, renders: Path, grasp_run) -> tuple:
     grasp = None if grasp_run is None else grasp_run()
     static = [try_shot(shot) for shot in mujoco_shots(design, xml, renders)]
     pose = _grasp_pose(grasp)
-    if pose is None:
+    if pose is None or None in static:  # no grasp run, or no OpenGL here: render_all takes over
         return grasp, static
     return grasp, [*static[:2], try_shot(grasp_shot(design, xml, renders, pose)), *static[2:]]
