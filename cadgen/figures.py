@@ -34,7 +34,13 @@ def preload() -> None:
 def save_png(fig, path: str | Path, *, dpi: float | None = None) -> Path:
     """Write ``fig`` to ``path`` as PNG atomically (at ``dpi``, else the figure's), then close it."""
     plt = pyplot()
+    from matplotlib.layout_engine import PlaceHolderLayoutEngine
+
     extra = {} if dpi is None else {"dpi": dpi}
+    if isinstance(fig.get_layout_engine(), PlaceHolderLayoutEngine):
+        # What a finished fig.tight_layout() leaves: a layout engine that does nothing, but whose
+        # presence makes savefig draw the whole figure once more (without output) first.
+        fig.set_layout_engine(None)
     try:
         with atomic.atomic_path(path) as tmp:
             fig.savefig(tmp, format="png", metadata={"Software": None}, **extra)
