@@ -13,7 +13,7 @@ and the report), ``pictures`` (name -> CPU s) and ``sha256`` (name -> hash).
 
 CPU seconds, not wall: the machine may be shared. Compare two checkouts by alternating runs.
 
-Usage: python bench/pictures.py DIR [--repeat N] [--only SUBSTRING]
+Usage: python bench/pictures.py DIR [--repeat N] [--only SUBSTRING] [--keep FOLDER]
 """
 
 from __future__ import annotations
@@ -103,6 +103,7 @@ def main() -> None:
     ap.add_argument("out", type=Path, help="a finished pipeline output folder")
     ap.add_argument("--repeat", type=int, default=1, help="draw each picture N times, keep the least CPU")
     ap.add_argument("--only", default="", help="only the pictures whose name contains this")
+    ap.add_argument("--keep", type=Path, help="copy the drawn PNGs (img/, render/) into this folder")
     args = ap.parse_args()
     figures.preload()
     with tempfile.TemporaryDirectory(prefix="pictures") as tmp:
@@ -122,6 +123,9 @@ def main() -> None:
             if path.suffix == ".png":
                 sha[name] = hashlib.sha256(path.read_bytes()).hexdigest()
             print(f"{name:<34} {best:7.3f} s CPU  {sha.get(name, '')[:16]}", flush=True)
+        if args.keep is not None:
+            for sub in ("img", "render"):
+                shutil.copytree(out / sub, args.keep / sub, dirs_exist_ok=True)
     total = round(sum(cpu.values()), 3)
     print(f"{'total':<34} {total:7.3f} s CPU")
     print(json.dumps({"cpu_s": total, "pictures": cpu, "sha256": sha}, sort_keys=True))

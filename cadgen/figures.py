@@ -31,19 +31,43 @@ def preload() -> None:
     import mpl_toolkits.mplot3d.art3d  # noqa: F401  (the renders' 3D collections)
 
 
-def save_png(fig, path: str | Path, *, dpi: float | None = None) -> Path:
-    """Write ``fig`` to ``path`` as PNG atomically (at ``dpi``, else the figure's), then close it."""
-    plt = pyplot()
-    from matplotlib.layout_engine import PlaceHolderLayoutEngine
+#: zlib level of the PNGs: 3 is some 30 % faster to encode than PIL's default 6 (the figures are
+#: large flat areas, so the files grow only ~4 %, and stay smaller than matplotlib's RGBA ones).
+PNG_COMPRESS_LEVEL = 3
 
-    extra = {} if dpi is None else {"dpi": dpi}
-    if isinstance(fig.get_layout_engine(), PlaceHolderLayoutEngine):
-        # What a finished fig.tight_layout() leaves: a layout engine that does nothing, but whose
-        # presence makes savefig draw the whole figure once more (without output) first.
-        fig.set_layout_engine(None)
+
+def margins(fig, *, left_in: float, right_in: float, bottom_in: float, top_in: float,
+            wspace: float = 0.2, hspace: float = 0.2) -> None:
+    """Place the figure's subplot grid with fixed margins (inches from each edge) and gaps
+    (``wspace``/``hspace``: fractions of an axes' width/height, as in ``subplots_adjust``).
+
+    What ``tight_layout`` would find, written down: it measures every tick label and title of
+    every axes to get there, which costs more than drawing the figure."""
+    w, h = fig.get_size_inches()
+    fig.subplots_adjust(left=left_in / w, right=1.0 - right_in / w, bottom=bottom_in / h,
+                        top=1.0 - top_in / h, wspace=wspace, hspace=hspace)
+
+
+def save_png(fig, path: str | Path, *, dpi: float | None = None) -> Path:
+    """Write ``fig`` to ``path`` as PNG atomically (at ``dpi``, else the figure's), then close it.
+
+    Drawn once on the Agg canvas and encoded by PIL directly (what ``savefig`` does, without
+    its second, output-less drawing pass when a layout engine is set): opaque figures as RGB,
+    no text chunks (no version stamp), the dpi in the pHYs chunk, zlib level
+    :data:`PNG_COMPRESS_LEVEL`."""
+    plt = pyplot()
+    import numpy as np
+    from PIL import Image
+
     try:
+        if dpi is not None:
+            fig.set_dpi(dpi)
+        fig.canvas.draw()
+        rgba = np.asarray(fig.canvas.buffer_rgba())
+        pixels = np.ascontiguousarray(rgba[..., :3]) if bool((rgba[..., 3] == 255).all()) else rgba
         with atomic.atomic_path(path) as tmp:
-            fig.savefig(tmp, format="png", metadata={"Software": None}, **extra)
+            Image.fromarray(pixels).save(tmp, format="png", compress_level=PNG_COMPRESS_LEVEL,
+                                         dpi=(fig.dpi, fig.dpi))
     finally:
         plt.close(fig)
         memory.release()  # a drawing worker draws one picture after another: keep it small

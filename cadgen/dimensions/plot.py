@@ -65,5 +65,6 @@ def plot_coverage(design: Design, out_png: str | Path, household: tuple[Profile,
     fig.suptitle(f"{design.name}: palm {d.palm_length_mm:g}/{d.palm_thickness_mm:g}, proximal "
                  f"{d.proximal_length_mm:g}/{d.proximal_thickness_mm:g}, distal "
                  f"{d.distal_length_mm:g}/{d.distal_thickness_mm:g} mm (length/thickness)")
-    fig.tight_layout()
+    # tight_layout's margins for these fixed ticks and labels (it measures them on every call).
+    figures.margins(fig, left_in=0.72, right_in=0.29, bottom_in=0.52, top_in=0.62, wspace=0.19)
     out = figures.save_png(fig, out_png, dpi=110)

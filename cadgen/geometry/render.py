@@ -24,6 +24,12 @@ AMBIENT = 0.35
 #: matplotlib's painter spends its time per triangle (the palm drops from ~19k to ~6k).
 RENDER_TOLERANCE_MM = 0.05
 
+#: Margins (inches: left, right, bottom, top) of a render, as tight_layout finds them for the one
+#: 3D axes with its title (fixed: tight_layout measures the 3D axes by projecting it, which costs
+#: as much as drawing it); the wide part pictures keep more room below for the tilted x labels.
+MARGINS_IN = (0.15, 0.15, 0.15, 0.36)
+PART_MARGINS_IN = (0.15, 0.15, 0.37, 0.36)
+
 
 def _triangles(solid: Manifold) -> np.ndarray:
     m = solid.simplify(RENDER_TOLERANCE_MM).to_mesh()
@@ -38,7 +44,8 @@ def _shade(tris: np.ndarray, rgb, light) -> np.ndarray:
     return np.clip(np.outer(lam, rgb), 0.0, 1.0)
 
 
-def _draw(items, title: str, path: Path, elev: float, azim: float, labels, size=(8.0, 6.0), notes=()) -> None:
+def _draw(items, title: str, path: Path, elev: float, azim: float, labels, size=(8.0, 6.0), notes=(),
+          margins_in=MARGINS_IN) -> None:
     """items: (triangles (F, 3, 3) in plot coordinates, rgb), drawn as one collection so the
     painter's sort works across parts; notes: (point in plot coordinates, text) labels. Writes a
     PNG without timestamps (deterministic)."""
@@ -70,7 +77,8 @@ def _draw(items, title: str, path: Path, elev: float, azim: float, labels, size=
     for setter, text in zip((ax.set_xlabel, ax.set_ylabel, ax.set_zlabel), labels):
         setter(text)
     ax.set_title(title)
-    fig.tight_layout()
+    left, right, bottom, top = margins_in
+    figures.margins(fig, left_in=left, right_in=right, bottom_in=bottom, top_in=top)
     figures.save_png(fig, path)
 
 
@@ -84,7 +92,7 @@ def render_part(solid: Manifold, name: str, path: Path) -> None:
     box = solid.bounding_box()
     title = f"{name}  ({box[3] - box[0]:.1f} x {box[4] - box[1]:.1f} x {box[5] - box[2]:.1f} mm, as printed)"
     _draw([(_triangles(solid), COLOURS.get(name, (0.7, 0.7, 0.7)))], title, path, elev=35.0, azim=-60.0,
-          labels=("x (mm)", "y (mm)", "z (mm)"))
+          labels=("x (mm)", "y (mm)", "z (mm)"), margins_in=PART_MARGINS_IN)
 
 
 def render_assembly(solids: list[tuple[str, Manifold]], title: str, path: Path) -> None:

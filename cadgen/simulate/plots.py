@@ -45,7 +45,8 @@ def plot_angles(sim: Simulation, path) -> Path:
     ax.set_title(title, fontsize=10)
     ax.legend(fontsize=7, ncol=3, loc="best")
     ax.grid(alpha=0.3)
-    fig.tight_layout()
+    # tight_layout's margins for angle ticks up to three characters (fixed: it costs a drawing).
+    figures.margins(fig, left_in=0.72, right_in=0.15, bottom_in=0.59, top_in=0.34)
     return _save(fig, path)
 
 
@@ -120,5 +121,6 @@ def plot_frames(sim: Simulation, design: Design, path, profile=None) -> Path:
                      fontsize=10)
     fig.suptitle(f"{sim.design_name}: {sim.object_spec or 'free closing'} ({sim.outcome})",
                  fontsize=11)
-    fig.tight_layout()
+    # tight_layout's margins and gaps (no ticks; two-line titles; the suptitle on top).
+    figures.margins(fig, left_in=0.15, right_in=0.15, bottom_in=0.15, top_in=0.45, wspace=0.055, hspace=-0.07)
     return _save(fig, path)
