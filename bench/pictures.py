@@ -13,7 +13,7 @@ and the report), ``pictures`` (name -> CPU s) and ``sha256`` (name -> hash).
 
 CPU seconds, not wall: the machine may be shared. Compare two checkouts by alternating runs.
 
-Usage: python bench/pictures.py DIR [--repeat N] [--only SUBSTRING] [--keep FOLDER]
+Usage: python bench/pictures.py DIR [--repeat N] [--only SUBSTRING] [--keep FOLDER] [--profile FILE]
 """
 
 from __future__ import annotations
@@ -23,6 +23,7 @@ import os
 os.environ["CADGEN_WORKERS"] = "1"  # everything in this process, so its CPU clock sees it all
 
 import argparse  # noqa: E402
+import cProfile  # noqa: E402
 import hashlib  # noqa: E402
 import json  # noqa: E402
 import shutil  # noqa: E402
@@ -104,6 +105,7 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=1, help="draw each picture N times, keep the least CPU")
     ap.add_argument("--only", default="", help="only the pictures whose name contains this")
     ap.add_argument("--keep", type=Path, help="copy the drawn PNGs (img/, render/) into this folder")
+    ap.add_argument("--profile", type=Path, help="write a cProfile of the drawing (only) to this file")
     args = ap.parse_args()
     figures.preload()
     with tempfile.TemporaryDirectory(prefix="pictures") as tmp:
@@ -112,17 +114,23 @@ def main() -> None:
         ctx = context(args.out, out)
         todo = {k: v for k, v in jobs(ctx).items() if args.only in k}
         cpu, sha = {}, {}
+        prof = cProfile.Profile() if args.profile else None
         for name, job in todo.items():
             best = float("inf")
             for _ in range(max(args.repeat, 1)):
                 c0 = time.process_time()
-                job()
+                if prof is not None:
+                    prof.runcall(job)
+                else:
+                    job()
                 best = min(best, time.process_time() - c0)
             cpu[name] = round(best, 3)
             path = out / name
             if path.suffix == ".png":
                 sha[name] = hashlib.sha256(path.read_bytes()).hexdigest()
             print(f"{name:<34} {best:7.3f} s CPU  {sha.get(name, '')[:16]}", flush=True)
+        if prof is not None:
+            prof.dump_stats(args.profile)
         if args.keep is not None:
             for sub in ("img", "render"):
                 shutil.copytree(out / sub, args.keep / sub, dirs_exist_ok=True)
