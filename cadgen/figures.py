@@ -31,6 +31,11 @@ def preload() -> None:
     import mpl_toolkits.mplot3d.art3d  # noqa: F401  (the renders' 3D collections)
 
 
+#: A 2D axes' title position (axes fraction), given so that matplotlib does not place it itself:
+#: that measures every tick label of the axes on each drawing, to keep the title clear of ticks
+#: on top or a y offset text, which cadgen's plots do not have (the title lands here either way).
+TITLE_Y = 1.0
+
 #: zlib level of the PNGs: 3 is some 30 % faster to encode than PIL's default 6 (the figures are
 #: large flat areas, so the files grow only ~4 %, and stay smaller than matplotlib's RGBA ones).
 PNG_COMPRESS_LEVEL = 3

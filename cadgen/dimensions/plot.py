@@ -7,13 +7,14 @@ drawn as points at (width, height) and, turned, at (height, width).
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 import numpy as np
 
 from .. import figures
 from ..design import Design
-from .coverage import best_scores, open_theta1, prepare
+from .coverage import PreparedObjects, best_scores, open_theta1, prepare
 from .objects import Profile
 
 
@@ -24,15 +25,20 @@ def coverage_grid(design: Design, shape: str, sizes_mm: np.ndarray,
                   tol_mm: float = MAP_DEPTH_TOL_MM) -> np.ndarray:
     """(len(sizes), len(sizes)) bool: enveloped[i, j] for height sizes[i] and width sizes[j]
     (success windows narrower than tol_mm in depth may be missed)."""
+    dims, theta_open = design.dimension_vector(), open_theta1(design)
+    ok = np.concatenate([best_scores(dims, theta_open, prepared, tol_mm=tol_mm) >= 0
+                         for prepared in _map_objects(shape, tuple(float(s) for s in sizes_mm))])
+    return ok.reshape(len(sizes_mm), len(sizes_mm))
+
+
+@functools.lru_cache(maxsize=4)
+def _map_objects(shape: str, sizes_mm: tuple[float, ...]) -> tuple[PreparedObjects, ...]:
+    """The map's objects (height-major), prepared in batches: they do not depend on the design,
+    so the two maps a pipeline run draws (in one process) prepare them once."""
     profiles = [Profile(f"{shape} {w:g}x{h:g}", shape, float(w), float(h))
                 for h in sizes_mm for w in sizes_mm]
-    ok = np.zeros(len(profiles), dtype=bool)
     chunk = 40 if shape == "ellipse" else 400  # keeps a batch's (vertices x cases) arrays in cache
-    for start in range(0, len(profiles), chunk):
-        prepared = prepare(profiles[start:start + chunk])
-        ok[start:start + chunk] = best_scores(design.dimension_vector(), open_theta1(design),
-                                              prepared, tol_mm=tol_mm) >= 0
-    return ok.reshape(len(sizes_mm), len(sizes_mm))
+    return tuple(prepare(profiles[start:start + chunk]) for start in range(0, len(profiles), chunk))
 
 
 def plot_coverage(design: Design, out_png: str | Path, household: tuple[Profile, ...] = (),
@@ -60,7 +66,7 @@ def plot_coverage(design: Design, out_png: str | Path, household: tuple[Profile,
         ax.set_aspect("equal")
         ax.set_xlabel("object width (mm, closing direction)")
         ax.set_ylabel("object height (mm, approach direction)")
-        ax.set_title(f"{title}: enveloped (shaded)")
+        ax.set_title(f"{title}: enveloped (shaded)", y=figures.TITLE_Y)
     d = design.dimensions
     fig.suptitle(f"{design.name}: palm {d.palm_length_mm:g}/{d.palm_thickness_mm:g}, proximal "
                  f"{d.proximal_length_mm:g}/{d.proximal_thickness_mm:g}, distal "

@@ -37,7 +37,7 @@ def plot_operating_point(op: dict, path: Path) -> None:
     ax.set_ylabel("torque at the spool (N·mm)")
     ax.set_xlim(0.0, travel_max * 1.05)
     ax.set_ylim(0.0, op["stall_torque_nmm"] * 1.1)
-    ax.set_title(f"{op['part_id']} on a {op['spool_radius_mm']:g} mm spool")
+    ax.set_title(f"{op['part_id']} on a {op['spool_radius_mm']:g} mm spool", y=figures.TITLE_Y)
     ax.legend(fontsize=7, loc="center left")
     fig.tight_layout()
     figures.save_png(fig, path)

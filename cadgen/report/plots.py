@@ -104,7 +104,8 @@ def plot_torque_ratios(design: Design, path_fingertip: str | Path | None, path_e
             bad = [labels[start + j][3] for j in range(per) if terms[start + j] >= 1.0]
             ax.set_title(f"θ1 {math.degrees(ps.theta1[i]):.0f}°, θ2 {math.degrees(ps.theta2[i]):.0f}°\n"
                          f"worst {labels[start + worst][3]} {terms[start + worst]:.2g}"
-                         + (" ✗" if bad else ""), fontsize=8.5, color="#b03a2e" if bad else "black")
+                         + (" ✗" if bad else ""), fontsize=8.5, color="#b03a2e" if bad else "black",
+                         y=figures.TITLE_Y)
             ax.set_xlim(-1.15, 1.15)
             ax.set_ylim(-1.15, 1.15)
             ax.set_aspect("equal")

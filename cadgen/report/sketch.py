@@ -143,6 +143,7 @@ def draw_finger_sketch(design: Design, path: str | Path, *, theta1_deg: float = 
     ax.set_ylabel("y (mm)")
     ax.grid(alpha=0.25)
     ax.legend(loc="lower right", fontsize=8)
-    ax.set_title(title or f"{design.name}: finger at theta1 = {theta1_deg:g} deg, theta2 = {theta2_deg:g} deg")
+    ax.set_title(title or f"{design.name}: finger at theta1 = {theta1_deg:g} deg, theta2 = {theta2_deg:g} deg",
+                 y=figures.TITLE_Y)
     fig.tight_layout()
     return figures.save_png(fig, path)

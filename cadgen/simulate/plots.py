@@ -42,7 +42,7 @@ def plot_angles(sim: Simulation, path) -> Path:
     ax.set_xlabel("tendon force at the motor (N)")
     ax.set_ylabel("angle (deg)")
     title = f"{sim.design_name}: {sim.object_spec or 'free closing'} — outcome {sim.outcome}"
-    ax.set_title(title, fontsize=10)
+    ax.set_title(title, fontsize=10, y=figures.TITLE_Y)
     ax.legend(fontsize=7, ncol=3, loc="best")
     ax.grid(alpha=0.3)
     # tight_layout's margins for angle ticks up to three characters (fixed: it costs a drawing).
@@ -118,7 +118,7 @@ def plot_frames(sim: Simulation, design: Design, path, profile=None) -> Path:
         ax.set_xticks([])
         ax.set_yticks([])
         ax.set_title(f"{s.force_n:.2f} N\nθ1 {np.degrees(th1):.0f}°  θ2 {np.degrees(th2):.0f}°",
-                     fontsize=10)
+                     fontsize=10, y=figures.TITLE_Y)
     fig.suptitle(f"{sim.design_name}: {sim.object_spec or 'free closing'} ({sim.outcome})",
                  fontsize=11)
     # tight_layout's margins and gaps (no ticks; two-line titles; the suptitle on top).
