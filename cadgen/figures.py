@@ -53,6 +53,13 @@ def margins(fig, *, left_in: float, right_in: float, bottom_in: float, top_in: f
                         top=1.0 - top_in / h, wspace=wspace, hspace=hspace)
 
 
+def add_patch(ax, patch):
+    """``ax.add_patch(patch)`` without its update of the data limits, for axes whose limits are
+    set explicitly: that update finds the extrema of every Bezier segment of the outline in
+    Python (a circle is eight), and costs more than drawing the patch. Returns the patch."""
+    return ax.add_artist(patch)
+
+
 def save_png(fig, path: str | Path, *, dpi: float | None = None) -> Path:
     """Write ``fig`` to ``path`` as PNG atomically (at ``dpi``, else the figure's), then close it.
 

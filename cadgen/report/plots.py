@@ -27,7 +27,7 @@ def _wedge(ax, a, b, color):
     t1, t2 = _angle(a), _angle(b)
     if (t2 - t1) % 360 > 180:
         t1, t2 = t2, t1
-    ax.add_patch(Wedge((0, 0), 1.0, t1, t2, facecolor=color, alpha=0.18, edgecolor=color, lw=0.8))
+    figures.add_patch(ax, Wedge((0, 0), 1.0, t1, t2, facecolor=color, alpha=0.18, edgecolor=color, lw=0.8))
 
 
 def _arrow(ax, v, color, ls="-", label=None):
@@ -78,7 +78,7 @@ def plot_torque_ratios(design: Design, path_fingertip: str | Path | None, path_e
         for k, i in enumerate(idx):
             ax = axes.flat[k]
             ax.set_axis_on()
-            ax.add_patch(plt.Circle((0, 0), 1.0, fill=False, color="#bbbbbb", lw=0.8))
+            figures.add_patch(ax, plt.Circle((0, 0), 1.0, fill=False, color="#bbbbbb", lw=0.8))
             ax.axhline(0, color="#dddddd", lw=0.8)
             ax.axvline(0, color="#dddddd", lw=0.8)
             eq = (float(e1[i]), float(e2[i]))

@@ -39,7 +39,7 @@ def _bar(ax, p, q, thickness, **kw):
     patch = FancyBboxPatch((-thickness / 2, -thickness / 2), length + thickness, thickness,
                            boxstyle=f"round,pad=0,rounding_size={thickness / 2}", **kw)
     patch.set_transform(Affine2D().rotate_deg(angle).translate(*p) + ax.transData)
-    ax.add_patch(patch)
+    figures.add_patch(ax, patch)
 
 
 def draw_finger_sketch(design: Design, path: str | Path, *, theta1_deg: float = 50.0,
@@ -76,7 +76,7 @@ def draw_finger_sketch(design: Design, path: str | Path, *, theta1_deg: float = 
     _bar(ax, j2, tip, d.distal_thickness_mm, **body)
 
     for centre, r, name in ((j1, r1, "r1"), (j2, r2, "r2")):
-        ax.add_patch(plt.Circle(centre, r, fill=False, ls="--", color="#555555", lw=1))
+        figures.add_patch(ax, plt.Circle(centre, r, fill=False, ls="--", color="#555555", lw=1))
         ax.plot(*centre, "ko", ms=4)
         ax.annotate(name, (centre[0] + r * 0.7, centre[1] - r * 0.7), xytext=(8, -14),
                     textcoords="offset points", fontsize=8, color="#555555")
@@ -127,10 +127,10 @@ def draw_finger_sketch(design: Design, path: str | Path, *, theta1_deg: float = 
     axes(j2, th1, 10, "")
     axes(tip, phi2, 10, "distal frame")
     # Angles.
-    ax.add_patch(matplotlib.patches.Arc(j1, 22, 22, theta1=0, theta2=theta1_deg, color="#8e44ad"))
+    figures.add_patch(ax, matplotlib.patches.Arc(j1, 22, 22, theta1=0, theta2=theta1_deg, color="#8e44ad"))
     ax.annotate("theta1", (j1[0] + 12, j1[1] + 4), fontsize=9, color="#8e44ad")
-    ax.add_patch(matplotlib.patches.Arc(j2, 22, 22, theta1=theta1_deg, theta2=theta1_deg + theta2_deg,
-                                        color="#8e44ad"))
+    figures.add_patch(ax, matplotlib.patches.Arc(j2, 22, 22, theta1=theta1_deg, theta2=theta1_deg + theta2_deg,
+                                                 color="#8e44ad"))
     ax.plot([j2[0], j2[0] + 14 * math.cos(th1)], [j2[1], j2[1] + 14 * math.sin(th1)], ":", color="#8e44ad", lw=1)
     ax.annotate("theta2", (j2[0] + 8, j2[1] + 10), fontsize=9, color="#8e44ad")
     ax.annotate("y (approach)", (0, 12), xytext=(2, 6), textcoords="offset points", fontsize=8, color="#777777")

@@ -57,9 +57,9 @@ def _bar(ax, a, b, thickness, color, mirror):
         a[0], b[0] = -a[0], -b[0]
     d = b - a
     n = np.array([-d[1], d[0]]) / max(np.hypot(*d), 1e-12) * thickness / 2
-    ax.add_patch(Polygon([a + n, b + n, b - n, a - n], closed=True, color=color, lw=0))
+    figures.add_patch(ax, Polygon([a + n, b + n, b - n, a - n], closed=True, color=color, lw=0))
     for p in (a, b):
-        ax.add_patch(Circle(p, thickness / 2, color=color, lw=0))
+        figures.add_patch(ax, Circle(p, thickness / 2, color=color, lw=0))
 
 
 def _frame_indices(sim: Simulation) -> list[int]:
@@ -91,7 +91,7 @@ def plot_frames(sim: Simulation, design: Design, path, profile=None) -> Path:
         j1 = (0.5 * L0, 0.0)
         j2 = (j1[0] + L1 * np.cos(th1), L1 * np.sin(th1))
         tip = (j2[0] + L2 * np.cos(th1 + th2), j2[1] + L2 * np.sin(th1 + th2))
-        ax.add_patch(Rectangle((-0.5 * L0, -0.5 * d.palm_thickness_mm), L0, d.palm_thickness_mm,
+        figures.add_patch(ax, Rectangle((-0.5 * L0, -0.5 * d.palm_thickness_mm), L0, d.palm_thickness_mm,
                                color="0.55", lw=0))
         if profile is not None and sim.center_y_mm is not None:
             c = (0.0, sim.center_y_mm)
@@ -103,7 +103,7 @@ def plot_frames(sim: Simulation, design: Design, path, profile=None) -> Path:
             else:
                 patch = Ellipse(c, w, h)
             patch.set(facecolor="#f4c27a", edgecolor="#b07020", lw=0.8)
-            ax.add_patch(patch)
+            figures.add_patch(ax, patch)
         _, _, pts = routing_points(params, (L0, L1, L2), th1, th2)
         for mirror in (False, True):
             _bar(ax, j1, j2, d.proximal_thickness_mm, "#4a6fa5", mirror)
