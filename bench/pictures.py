@@ -6,14 +6,14 @@ assembly rebuilt from the final design, the closing simulations re-run (untimed)
 serially in this process (CADGEN_WORKERS=1), each picture the pipeline draws into a scratch
 copy of DIR: the two coverage maps, the closing plots (angles, frames), the build's renders,
 the report's figures (torque ratios, finger sketch, actuator operating point), and writes the
-report (report_blocks, report.md and report.html; its actuator plot is drawn again there).
+report (report_blocks, which draws the actuator's operating point, report.md and report.html).
 Prints one line per picture with its CPU seconds and the SHA-256 of the PNG's bytes (the same
 code gives the same bytes on a repeat run), and last one JSON object: ``cpu_s`` (all pictures
 and the report), ``pictures`` (name -> CPU s) and ``sha256`` (name -> hash).
 
 CPU seconds, not wall: the machine may be shared. Compare two checkouts by alternating runs.
 
-Usage: python bench/pictures.py DIR [--repeat N] [--only SUBSTRING] [--keep FOLDER] [--profile FILE]
+Usage: python bench/pictures.py [DIR] [--repeat N] [--only SUBSTRING] [--keep FOLDER] [--profile FILE]
 """
 
 from __future__ import annotations
@@ -38,8 +38,8 @@ from cadgen.dimensions.objects import parse_object  # noqa: E402
 from cadgen.dimensions.plot import plot_coverage  # noqa: E402
 from cadgen.geometry.export import render_jobs  # noqa: E402
 from cadgen.parts import assemble, with_buildable_palm  # noqa: E402
-from cadgen.pipeline import StageContext  # noqa: E402
-from cadgen.report.actuator import PLOT as ACTUATOR_PLOT, plot_operating_point  # noqa: E402
+from cadgen.pipeline import StageContext, run_pipeline  # noqa: E402
+from cadgen.report.actuator import PLOT as ACTUATOR_PLOT  # noqa: E402
 from cadgen.report.blocks import render_html, render_markdown  # noqa: E402
 from cadgen.report.plots import plot_torque_ratios  # noqa: E402
 from cadgen.report.sketch import draw_finger_sketch  # noqa: E402
@@ -47,6 +47,11 @@ from cadgen.report.write import report_blocks  # noqa: E402
 from cadgen.simulate.plots import plot_angles, plot_frames  # noqa: E402
 from cadgen.simulate.quasistatic import simulate  # noqa: E402
 from cadgen.stages import SIM_OBJECTS, STAGES, _household  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+#: The report's text and its one figure drawn while its blocks are made, as the pipeline does.
+REPORT = f"report (blocks with {ACTUATOR_PLOT}, md, html)"
+DEFAULT_OUT = ROOT / "out" / "gripper"
 
 
 def context(src: Path, out: Path) -> StageContext:
@@ -86,22 +91,20 @@ def jobs(ctx: StageContext) -> dict:
     found["img/torque-fingertip.png"] = lambda: plot_torque_ratios(final, img / "torque-fingertip.png", None)
     found["img/torque-enveloping.png"] = lambda: plot_torque_ratios(final, None, img / "torque-enveloping.png")
     found["img/finger-sketch.png"] = lambda: draw_finger_sketch(final, img / "finger-sketch.png")
-    op = ctx.results["bom"].document.get("actuator_operating_point")
-    if op:
-        found[ACTUATOR_PLOT] = lambda: plot_operating_point(op, out / ACTUATOR_PLOT)
-
     def report():
         blocks = report_blocks(ctx)
         (out / "report.md").write_text(render_markdown(blocks))
         (out / "report.html").write_text(render_html(blocks, f"cadgen report: {final.name}"))
 
-    found["report (blocks, md, html)"] = report
+    found[REPORT] = report
     return found
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("out", type=Path, help="a finished pipeline output folder")
+    ap.add_argument("out", type=Path, nargs="?",
+                    help="a finished pipeline output folder (default: out/gripper if `make gripper` wrote it, "
+                         "else a pipeline run with a 5 s budget into a scratch folder, first)")
     ap.add_argument("--repeat", type=int, default=1, help="draw each picture N times, keep the least CPU")
     ap.add_argument("--only", default="", help="only the pictures whose name contains this")
     ap.add_argument("--keep", type=Path, help="copy the drawn PNGs (img/, render/) into this folder")
@@ -109,9 +112,13 @@ def main() -> None:
     args = ap.parse_args()
     figures.preload()
     with tempfile.TemporaryDirectory(prefix="pictures") as tmp:
+        src = args.out or (DEFAULT_OUT if (DEFAULT_OUT / "design.json").is_file() else None)
+        if src is None:
+            src = Path(tmp) / "pipeline"
+            run_pipeline(ROOT / "templates" / "default.toml", src, budget_s=5.0)
         out = Path(tmp) / "o"
-        shutil.copytree(args.out, out)
-        ctx = context(args.out, out)
+        shutil.copytree(src, out)
+        ctx = context(src, out)
         todo = {k: v for k, v in jobs(ctx).items() if args.only in k}
         cpu, sha = {}, {}
         prof = cProfile.Profile() if args.profile else None
@@ -125,10 +132,11 @@ def main() -> None:
                     job()
                 best = min(best, time.process_time() - c0)
             cpu[name] = round(best, 3)
-            path = out / name
-            if path.suffix == ".png":
-                sha[name] = hashlib.sha256(path.read_bytes()).hexdigest()
-            print(f"{name:<34} {best:7.3f} s CPU  {sha.get(name, '')[:16]}", flush=True)
+            for png in [name] if name != REPORT else [ACTUATOR_PLOT]:
+                if (out / png).suffix == ".png" and (out / png).is_file():
+                    sha[png] = hashlib.sha256((out / png).read_bytes()).hexdigest()
+            shown = sha.get(ACTUATOR_PLOT if name == REPORT else name, '')[:16]
+            print(f"{name:<34} {best:7.3f} s CPU  {shown}", flush=True)
         if prof is not None:
             prof.dump_stats(args.profile)
         if args.keep is not None:

@@ -13,6 +13,9 @@ from ..kinetics.cost import CostConfig, cost_terms, design_lengths
 from ..kinetics.finger import FINGERTIP
 from ..kinetics.torques import contact_torque_direction, joint_torques
 
+#: The panels' ticks, the ones matplotlib picks for limits of +-1.15 (given, so that it does not
+#: also make the two beyond the limits that it would never draw).
+TICKS = (-1.0, -0.5, 0.0, 0.5, 1.0)
 CLOSING, HOLDING, OPENING = "#2e6fba", "#c0392b", "#27ae60"
 
 
@@ -110,6 +113,8 @@ def plot_torque_ratios(design: Design, path_fingertip: str | Path | None, path_e
             ax.set_ylim(-1.15, 1.15)
             ax.set_aspect("equal")
             ax.tick_params(labelsize=6)
+            ax.set_xticks(TICKS)
+            ax.set_yticks(TICKS)
             ax.set_xlabel("τ1", fontsize=7, labelpad=1)
             ax.set_ylabel("τ2", fontsize=7, labelpad=1)
         name = "fingertip" if kind == FINGERTIP else "enveloping"
