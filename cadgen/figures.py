@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from . import atomic, memory
 
 
@@ -68,14 +70,15 @@ def save_png(fig, path: str | Path, *, dpi: float | None = None) -> Path:
     no text chunks (no version stamp), the dpi in the pHYs chunk, zlib level
     :data:`PNG_COMPRESS_LEVEL`."""
     plt = pyplot()
-    import numpy as np
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
     from PIL import Image
 
     try:
         if dpi is not None:
             fig.set_dpi(dpi)
-        fig.canvas.draw()
-        rgba = np.asarray(fig.canvas.buffer_rgba())
+        canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
+        canvas.draw()
+        rgba = np.asarray(canvas.buffer_rgba())
         pixels = np.ascontiguousarray(rgba[..., :3]) if bool((rgba[..., 3] == 255).all()) else rgba
         with atomic.atomic_path(path) as tmp:
             Image.fromarray(pixels).save(tmp, format="png", compress_level=PNG_COMPRESS_LEVEL,
