@@ -72,6 +72,9 @@ def _draw(items, title: str, path: Path, elev: float, azim: float, labels, size=
     ax.set_zlim(centre[2] - half, centre[2] + half)
     ax.set_box_aspect((1, 1, 1))
     ax.view_init(elev=elev, azim=azim)
+    for axis, (lo_mm, hi_mm) in zip((ax.xaxis, ax.yaxis, ax.zaxis), (ax.get_xlim(), ax.get_ylim(), ax.get_zlim())):
+        # matplotlib's own ticks, less those beyond the limits (made on every drawing, never drawn)
+        axis.set_ticks([t for t in axis.get_major_locator()() if lo_mm <= t <= hi_mm])
     for (x, y, z), text in notes:
         ax.text(x, y, z, text, fontsize=8, zorder=10)
     for setter, text in zip((ax.set_xlabel, ax.set_ylabel, ax.set_zlabel), labels):
