@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from . import atomic, memory
 
 
@@ -31,13 +33,56 @@ def preload() -> None:
     import mpl_toolkits.mplot3d.art3d  # noqa: F401  (the renders' 3D collections)
 
 
+#: A 2D axes' title position (axes fraction), given so that matplotlib does not place it itself:
+#: that measures every tick label of the axes on each drawing, to keep the title clear of ticks
+#: on top or a y offset text, which cadgen's plots do not have (the title lands here either way).
+TITLE_Y = 1.0
+
+#: zlib level of the PNGs: 3 is some 30 % faster to encode than PIL's default 6 (the figures are
+#: large flat areas, so the files grow only ~4 %, and stay smaller than matplotlib's RGBA ones).
+PNG_COMPRESS_LEVEL = 3
+
+
+def margins(fig, *, left_in: float, right_in: float, bottom_in: float, top_in: float,
+            wspace: float = 0.2, hspace: float = 0.2) -> None:
+    """Place the figure's subplot grid with fixed margins (inches from each edge) and gaps
+    (``wspace``/``hspace``: fractions of an axes' width/height, as in ``subplots_adjust``).
+
+    What ``tight_layout`` would find, written down: it measures every tick label and title of
+    every axes to get there, which costs more than drawing the figure."""
+    w, h = fig.get_size_inches()
+    fig.subplots_adjust(left=left_in / w, right=1.0 - right_in / w, bottom=bottom_in / h,
+                        top=1.0 - top_in / h, wspace=wspace, hspace=hspace)
+
+
+def add_patch(ax, patch):
+    """``ax.add_patch(patch)`` without its update of the data limits, for axes whose limits are
+    set explicitly: that update finds the extrema of every Bezier segment of the outline in
+    Python (a circle is eight), and costs more than drawing the patch. Returns the patch."""
+    return ax.add_artist(patch)
+
+
 def save_png(fig, path: str | Path, *, dpi: float | None = None) -> Path:
-    """Write ``fig`` to ``path`` as PNG atomically (at ``dpi``, else the figure's), then close it."""
+    """Write ``fig`` to ``path`` as PNG atomically (at ``dpi``, else the figure's), then close it.
+
+    Drawn once on the Agg canvas and encoded by PIL directly (what ``savefig`` does, without
+    its second, output-less drawing pass when a layout engine is set): opaque figures as RGB,
+    no text chunks (no version stamp), the dpi in the pHYs chunk, zlib level
+    :data:`PNG_COMPRESS_LEVEL`."""
     plt = pyplot()
-    extra = {} if dpi is None else {"dpi": dpi}
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from PIL import Image
+
     try:
+        if dpi is not None:
+            fig.set_dpi(dpi)
+        canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
+        canvas.draw()
+        rgba = np.asarray(canvas.buffer_rgba())
+        pixels = np.ascontiguousarray(rgba[..., :3]) if bool((rgba[..., 3] == 255).all()) else rgba
         with atomic.atomic_path(path) as tmp:
-            fig.savefig(tmp, format="png", metadata={"Software": None}, **extra)
+            Image.fromarray(pixels).save(tmp, format="png", compress_level=PNG_COMPRESS_LEVEL,
+                                         dpi=(fig.dpi, fig.dpi))
     finally:
         plt.close(fig)
         memory.release()  # a drawing worker draws one picture after another: keep it small

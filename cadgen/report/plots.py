@@ -13,6 +13,9 @@ from ..kinetics.cost import CostConfig, cost_terms, design_lengths
 from ..kinetics.finger import FINGERTIP
 from ..kinetics.torques import contact_torque_direction, joint_torques
 
+#: The panels' ticks, the ones matplotlib picks for limits of +-1.15 (given, so that it does not
+#: also make the two beyond the limits that it would never draw).
+TICKS = (-1.0, -0.5, 0.0, 0.5, 1.0)
 CLOSING, HOLDING, OPENING = "#2e6fba", "#c0392b", "#27ae60"
 
 
@@ -27,7 +30,7 @@ def _wedge(ax, a, b, color):
     t1, t2 = _angle(a), _angle(b)
     if (t2 - t1) % 360 > 180:
         t1, t2 = t2, t1
-    ax.add_patch(Wedge((0, 0), 1.0, t1, t2, facecolor=color, alpha=0.18, edgecolor=color, lw=0.8))
+    figures.add_patch(ax, Wedge((0, 0), 1.0, t1, t2, facecolor=color, alpha=0.18, edgecolor=color, lw=0.8))
 
 
 def _arrow(ax, v, color, ls="-", label=None):
@@ -78,7 +81,7 @@ def plot_torque_ratios(design: Design, path_fingertip: str | Path | None, path_e
         for k, i in enumerate(idx):
             ax = axes.flat[k]
             ax.set_axis_on()
-            ax.add_patch(plt.Circle((0, 0), 1.0, fill=False, color="#bbbbbb", lw=0.8))
+            figures.add_patch(ax, plt.Circle((0, 0), 1.0, fill=False, color="#bbbbbb", lw=0.8))
             ax.axhline(0, color="#dddddd", lw=0.8)
             ax.axvline(0, color="#dddddd", lw=0.8)
             eq = (float(e1[i]), float(e2[i]))
@@ -104,11 +107,14 @@ def plot_torque_ratios(design: Design, path_fingertip: str | Path | None, path_e
             bad = [labels[start + j][3] for j in range(per) if terms[start + j] >= 1.0]
             ax.set_title(f"θ1 {math.degrees(ps.theta1[i]):.0f}°, θ2 {math.degrees(ps.theta2[i]):.0f}°\n"
                          f"worst {labels[start + worst][3]} {terms[start + worst]:.2g}"
-                         + (" ✗" if bad else ""), fontsize=8.5, color="#b03a2e" if bad else "black")
+                         + (" ✗" if bad else ""), fontsize=8.5, color="#b03a2e" if bad else "black",
+                         y=figures.TITLE_Y)
             ax.set_xlim(-1.15, 1.15)
             ax.set_ylim(-1.15, 1.15)
             ax.set_aspect("equal")
             ax.tick_params(labelsize=6)
+            ax.set_xticks(TICKS)
+            ax.set_yticks(TICKS)
             ax.set_xlabel("τ1", fontsize=7, labelpad=1)
             ax.set_ylabel("τ2", fontsize=7, labelpad=1)
         name = "fingertip" if kind == FINGERTIP else "enveloping"
@@ -116,5 +122,9 @@ def plot_torque_ratios(design: Design, path_fingertip: str | Path | None, path_e
                      "(shaded: the cones of Alg. 1; blue closing, red enveloping/holding, green opening)",
                      fontsize=9.5)
         fig.legend(loc="lower center", ncol=5, fontsize=8, frameon=False)
-        fig.tight_layout(rect=(0, 0.05, 1, 0.95))
+        # tight_layout(rect=(0, 0.05, 1, 0.95))'s margins and gaps, written down: it measures
+        # every tick label of every panel, which costs more than drawing them.
+        height = fig.get_size_inches()[1]
+        figures.margins(fig, left_in=0.56, right_in=0.15, bottom_in=0.05 * height + 0.23,
+                        top_in=0.05 * height + 0.57, wspace=0.22, hspace=0.13)
         figures.save_png(fig, path, dpi=90)

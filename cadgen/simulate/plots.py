@@ -42,10 +42,11 @@ def plot_angles(sim: Simulation, path) -> Path:
     ax.set_xlabel("tendon force at the motor (N)")
     ax.set_ylabel("angle (deg)")
     title = f"{sim.design_name}: {sim.object_spec or 'free closing'} — outcome {sim.outcome}"
-    ax.set_title(title, fontsize=10)
+    ax.set_title(title, fontsize=10, y=figures.TITLE_Y)
     ax.legend(fontsize=7, ncol=3, loc="best")
     ax.grid(alpha=0.3)
-    fig.tight_layout()
+    # tight_layout's margins for angle ticks up to three characters (fixed: it costs a drawing).
+    figures.margins(fig, left_in=0.72, right_in=0.15, bottom_in=0.59, top_in=0.34)
     return _save(fig, path)
 
 
@@ -56,9 +57,9 @@ def _bar(ax, a, b, thickness, color, mirror):
         a[0], b[0] = -a[0], -b[0]
     d = b - a
     n = np.array([-d[1], d[0]]) / max(np.hypot(*d), 1e-12) * thickness / 2
-    ax.add_patch(Polygon([a + n, b + n, b - n, a - n], closed=True, color=color, lw=0))
+    figures.add_patch(ax, Polygon([a + n, b + n, b - n, a - n], closed=True, color=color, lw=0))
     for p in (a, b):
-        ax.add_patch(Circle(p, thickness / 2, color=color, lw=0))
+        figures.add_patch(ax, Circle(p, thickness / 2, color=color, lw=0))
 
 
 def _frame_indices(sim: Simulation) -> list[int]:
@@ -90,7 +91,7 @@ def plot_frames(sim: Simulation, design: Design, path, profile=None) -> Path:
         j1 = (0.5 * L0, 0.0)
         j2 = (j1[0] + L1 * np.cos(th1), L1 * np.sin(th1))
         tip = (j2[0] + L2 * np.cos(th1 + th2), j2[1] + L2 * np.sin(th1 + th2))
-        ax.add_patch(Rectangle((-0.5 * L0, -0.5 * d.palm_thickness_mm), L0, d.palm_thickness_mm,
+        figures.add_patch(ax, Rectangle((-0.5 * L0, -0.5 * d.palm_thickness_mm), L0, d.palm_thickness_mm,
                                color="0.55", lw=0))
         if profile is not None and sim.center_y_mm is not None:
             c = (0.0, sim.center_y_mm)
@@ -102,7 +103,7 @@ def plot_frames(sim: Simulation, design: Design, path, profile=None) -> Path:
             else:
                 patch = Ellipse(c, w, h)
             patch.set(facecolor="#f4c27a", edgecolor="#b07020", lw=0.8)
-            ax.add_patch(patch)
+            figures.add_patch(ax, patch)
         _, _, pts = routing_points(params, (L0, L1, L2), th1, th2)
         for mirror in (False, True):
             _bar(ax, j1, j2, d.proximal_thickness_mm, "#4a6fa5", mirror)
@@ -117,8 +118,9 @@ def plot_frames(sim: Simulation, design: Design, path, profile=None) -> Path:
         ax.set_xticks([])
         ax.set_yticks([])
         ax.set_title(f"{s.force_n:.2f} N\nθ1 {np.degrees(th1):.0f}°  θ2 {np.degrees(th2):.0f}°",
-                     fontsize=10)
+                     fontsize=10, y=figures.TITLE_Y)
     fig.suptitle(f"{sim.design_name}: {sim.object_spec or 'free closing'} ({sim.outcome})",
                  fontsize=11)
-    fig.tight_layout()
+    # tight_layout's margins and gaps (no ticks; two-line titles; the suptitle on top).
+    figures.margins(fig, left_in=0.15, right_in=0.15, bottom_in=0.15, top_in=0.45, wspace=0.055, hspace=-0.07)
     return _save(fig, path)
