@@ -122,9 +122,10 @@ def plot_torque_ratios(design: Design, path_fingertip: str | Path | None, path_e
                      "(shaded: the cones of Alg. 1; blue closing, red enveloping/holding, green opening)",
                      fontsize=9.5)
         fig.legend(loc="lower center", ncol=5, fontsize=8, frameon=False)
-        # tight_layout(rect=(0, 0.05, 1, 0.95))'s margins and gaps, written down: it measures
-        # every tick label of every panel, which costs more than drawing them.
+        # Fixed margins (tight_layout measures every tick label of every panel, which costs
+        # more than drawing them); the rows' gap leaves room for a panel's two-line title
+        # above the tau1 label of the panel over it (tight_layout's own gap let them overlap).
         height = fig.get_size_inches()[1]
         figures.margins(fig, left_in=0.56, right_in=0.15, bottom_in=0.05 * height + 0.23,
-                        top_in=0.05 * height + 0.57, wspace=0.22, hspace=0.13)
+                        top_in=0.05 * height + 0.57, wspace=0.22, hspace=0.36)
         figures.save_png(fig, path, dpi=90)
