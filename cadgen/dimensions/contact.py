@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -69,23 +70,76 @@ def _circle_contact(link: str, start, vec, bar_r: float, cy: float, radius: floa
     return LinkContact(link, dist - radius - bar_r, (px - bar_r * nx, py - bar_r * ny), (nx, ny))
 
 
-def _separated(verts, a, b) -> bool:
-    """Is the segment a-b clear of the convex polygon (counter-clockwise ``verts``)?"""
-    e = np.roll(verts, -1, axis=0) - verts
-    normals = np.stack([e[:, 1], -e[:, 0]], axis=1)  # outward for counter-clockwise order
-    offset = np.einsum("ij,ij->i", normals, verts)
+@dataclass(frozen=True, eq=False)
+class _Polygon:
+    """A convex polygon placed in the palm frame, with what every distance query to it needs
+    (edges, outward normals, edge-line normals), computed once rather than per query: the same
+    expressions as :func:`polygon_sdf` and the separating-axis test form them, so every
+    distance is the same to the bit."""
+
+    verts: np.ndarray  # (M, 2) counter-clockwise
+    normals: np.ndarray  # (M, 2) outward edge normals, not unit
+    offset: np.ndarray  # (M,) normals . verts
+    vx: np.ndarray
+    vy: np.ndarray
+    ex: np.ndarray
+    ey: np.ndarray
+    length2: np.ndarray
+    length2_safe: np.ndarray  # zero-length edges divide by 1
+    onx: np.ndarray  # unit edge-line normals
+    ony: np.ndarray
+
+    @classmethod
+    def of(cls, verts: np.ndarray) -> "_Polygon":
+        e = np.roll(verts, -1, axis=0) - verts
+        normals = np.stack([e[:, 1], -e[:, 0]], axis=1)  # outward for counter-clockwise order
+        offset = np.einsum("ij,ij->i", normals, verts)
+        vx, vy = verts[:, 0], verts[:, 1]
+        ex = np.roll(vx, -1) - vx
+        ey = np.roll(vy, -1) - vy
+        length2 = ex * ex + ey * ey
+        safe = np.where(length2 > 0, length2, 1.0)
+        inv = 1.0 / np.sqrt(safe)
+        return cls(verts, normals, offset, vx, vy, ex, ey, length2, safe, ey * inv, -ex * inv)
+
+    def sdf(self, px: np.ndarray, py: np.ndarray):
+        """:func:`polygon_sdf` of points px, py (1-D, at least 3 vertices): (sdf, nx, ny)."""
+        px = px[:, None]
+        py = py[:, None]
+        vx, vy, ex, ey = self.vx, self.vy, self.ex, self.ey
+        t = np.clip(((px - vx) * ex + (py - vy) * ey) / self.length2_safe, 0.0, 1.0)
+        dx = px - (vx + t * ex)
+        dy = py - (vy + t * ey)
+        d = np.hypot(dx, dy)
+        rows = np.arange(len(d))
+        k = np.argmin(d, axis=-1)
+        dist = d[rows, k]
+        safe = np.where(dist > 0, dist, 1.0)
+        nx = dx[rows, k] / safe
+        ny = dy[rows, k] / safe
+        side = (px - vx) * self.onx + (py - vy) * self.ony
+        side = np.where(self.length2 > 0, side, -np.inf)
+        j = np.argmax(side, axis=-1)
+        inside_val = side[rows, j]
+        inside = inside_val < 0
+        return (np.where(inside, inside_val, dist), np.where(inside, self.onx[j], nx),
+                np.where(inside, self.ony[j], ny))
+
+
+def _separated(poly: _Polygon, a, b) -> bool:
+    """Is the segment a-b clear of the convex polygon?"""
+    normals, offset = poly.normals, poly.offset
     if np.any((normals @ a > offset) & (normals @ b > offset)):
         return True
     n = np.array([-(b - a)[1], (b - a)[0]])
-    side = verts @ n - n @ a
+    side = poly.verts @ n - n @ a
     return bool(np.all(side > 0) or np.all(side < 0))
 
 
-def _clear_contact(verts, a, v):
+def _clear_contact(verts, a, v, d_end, nx, ny):
     """(distance, nearest point on the segment, unit normal from the polygon) of a segment
-    a + t v (t in [0, 1]) clear of the polygon."""
-    ends = np.stack([a, a + v])
-    d_end, nx, ny = polygon_sdf(verts, ends[:, 0], ends[:, 1])
+    a + t v (t in [0, 1]) clear of the polygon, given its ends' signed distances and normals."""
+    ends = (a, a + v)
     t = np.clip((verts - a) @ v / (v @ v), 0.0, 1.0)
     proj = a + t[:, None] * v
     diff = proj - verts
@@ -97,25 +151,41 @@ def _clear_contact(verts, a, v):
     return float(d_vert[k]), proj[k], diff[k] / d_vert[k]
 
 
-def _polygon_contacts(verts, rho, bars) -> list[LinkContact]:
-    """Closed form for bars clear of the polygon, else a bracketing grid search of the convex
-    signed distance along the bars."""
+def _polygon_contacts(poly: _Polygon, rho, bars) -> list[LinkContact]:
+    """Closed form for bars clear of the polygon (the ends of all of them in one distance
+    query), else a bracketing grid search of the convex signed distance along the bars."""
+    verts = poly.verts
     out = []
     deep = []
+    clear = []
     for link, (start, vec, radius) in zip(("proximal", "distal"), bars):
         a, v = np.array(start), np.array(vec)
-        if len(verts) >= 3 and _separated(verts, a, a + v):
-            dist, p, n = _clear_contact(verts, a, v)
-            out.append(LinkContact(link, dist - rho - radius, (float(p[0] - radius * n[0]),
-                                                               float(p[1] - radius * n[1])),
-                                   (float(n[0]), float(n[1]))))
+        if len(verts) >= 3 and _separated(poly, a, a + v):
+            clear.append((len(out), link, a, v, radius))
+            out.append(None)
         else:
             out.append(None)
             deep.append((link, start, vec, radius))
+    if clear:
+        ends = np.array([p for _i, _l, a, v, _r in clear for p in (a, a + v)])
+        d_end, nx, ny = poly.sdf(ends[:, 0], ends[:, 1])
+        for m, (i, link, a, v, radius) in enumerate(clear):
+            e = slice(2 * m, 2 * m + 2)
+            dist, p, n = _clear_contact(verts, a, v, d_end[e], nx[e], ny[e])
+            out[i] = LinkContact(link, dist - rho - radius, (float(p[0] - radius * n[0]),
+                                                            float(p[1] - radius * n[1])),
+                                 (float(n[0]), float(n[1])))
     if deep:
         found = iter(_grid_contacts(verts, rho, deep))
         out = [c if c is not None else next(found) for c in out]
     return out
+
+
+@lru_cache(maxsize=64)
+def _placed_polygon(profile: Profile, center_y_mm: float) -> tuple[_Polygon, float]:
+    """The profile's polygon centred at (0, center_y_mm), prepared, and its rounding radius."""
+    verts, rho = profile_polygon(profile)
+    return _Polygon.of(verts + np.array([0.0, center_y_mm])), rho
 
 
 def _grid_contacts(verts, rho, bars) -> list[LinkContact]:
@@ -156,6 +226,6 @@ def link_contacts(profile: Profile, center_y_mm: float, theta1: float, theta2: f
         prox, dist = (_circle_contact(link, s, v, r, cy, radius)
                       for link, (s, v, r) in zip(("proximal", "distal"), bars))
         return prox, dist
-    verts, rho = profile_polygon(profile)
-    prox, dist = _polygon_contacts(verts + np.array([0.0, cy]), rho, bars)
+    poly, rho = _placed_polygon(profile, cy)
+    prox, dist = _polygon_contacts(poly, rho, bars)
     return prox, dist
