@@ -71,7 +71,6 @@ def save_png(fig, path: str | Path, *, dpi: float | None = None) -> Path:
     :data:`PNG_COMPRESS_LEVEL`."""
     plt = pyplot()
     from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from PIL import Image
 
     try:
         if dpi is not None:
@@ -80,10 +79,19 @@ def save_png(fig, path: str | Path, *, dpi: float | None = None) -> Path:
         canvas.draw()
         rgba = np.asarray(canvas.buffer_rgba())
         pixels = np.ascontiguousarray(rgba[..., :3]) if bool((rgba[..., 3] == 255).all()) else rgba
-        with atomic.atomic_path(path) as tmp:
-            Image.fromarray(pixels).save(tmp, format="png", compress_level=PNG_COMPRESS_LEVEL,
-                                         dpi=(fig.dpi, fig.dpi))
+        write_png(pixels, path, dpi=fig.dpi)
     finally:
         plt.close(fig)
         memory.release()  # a drawing worker draws one picture after another: keep it small
+    return Path(path)
+
+
+def write_png(pixels: np.ndarray, path: str | Path, *, dpi: float = 100.0) -> Path:
+    """Write an (H, W, 3 or 4) uint8 image to ``path`` as PNG atomically: encoded by PIL at
+    zlib level :data:`PNG_COMPRESS_LEVEL`, no text chunks, ``dpi`` in the pHYs chunk."""
+    from PIL import Image
+
+    with atomic.atomic_path(path) as tmp:
+        Image.fromarray(np.ascontiguousarray(pixels)).save(tmp, format="png", compress_level=PNG_COMPRESS_LEVEL,
+                                                           dpi=(dpi, dpi))
     return Path(path)

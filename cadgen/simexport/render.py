@@ -17,7 +17,7 @@ from typing import Callable
 import mujoco
 import numpy as np
 
-from .. import memory
+from .. import figures, memory
 from ..design import Design
 from ..geometry.assembly import closed_pose, open_pose, placed
 from ..parts import assemble
@@ -29,15 +29,6 @@ from .verify import load_model
 WIDTH_PX, HEIGHT_PX = 1000, 750
 SKY = '<texture type="skybox" builtin="gradient" rgb1="1 1 1" rgb2="0.75 0.82 0.9" width="256" height="256"/>'
 PART_COLOURS = {"palm": (0.35, 0.55, 0.85), "proximal_link": (0.95, 0.6, 0.25), "distal_link": (0.45, 0.75, 0.4)}
-
-
-def _save_png(img: np.ndarray, path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    plt.imsave(path, img, metadata={"Software": None})
 
 
 def _colour(model: mujoco.MjModel) -> None:
@@ -68,7 +59,9 @@ def _render(model: mujoco.MjModel, data: mujoco.MjData, path: Path, *, lookat, d
     cam.distance, cam.azimuth, cam.elevation = distance, azimuth, elevation
     with mujoco.Renderer(model, HEIGHT_PX, WIDTH_PX) as r:
         r.update_scene(data, camera=cam)
-        _save_png(r.render(), path)
+        # The pixels as they are (RGB; plt.imsave made them RGBA), encoded at the figures' zlib
+        # level: the same picture at half the encoding time.
+        figures.write_png(r.render(), path)
     memory.release()  # the GL context's buffers (~40 MB) before the next picture's
 
 
