@@ -54,24 +54,29 @@ def _arc_entry_plain(rel, radius, theta0, poly):
 
 
 def test_arc_entry_with_masks_equals_the_plain_formula():
-    """Circles and rounded rectangles, pivots and radii that cross some discs and edges and miss
-    others."""
+    """Circles, rounded polygons up to the maps' 64-gons, pivots per case and shared (offsets
+    broadcast along the depths), scalar and per-case radii and start angles, directions given
+    or left to arc_entry: some discs and edges crossed, others missed."""
     rng = np.random.default_rng(3)
     K, D = 23, 41
-    crossed = 0
-    for m in (1, 4, 6):
+    crossed = total = 0
+    for m in (1, 4, 6, 64):
         ang = np.sort(rng.uniform(-np.pi / 2, np.pi / 2, (K, m)), axis=1)
         size = rng.uniform(10, 40, (K, 1))
         poly = Polys.make(size * np.cos(ang), size * np.sin(ang), rng.uniform(0.5, 6, K))
-        px, py = rng.uniform(20, 80, (K, D)), rng.uniform(-30, 30, (K, D))
         cy = rng.uniform(0, 60, (K, D))
-        rel = _relative(px, py, poly, cy)
-        for radius in (15.0, 40.0, rng.uniform(5, 90, (K, D))):
-            theta0 = rng.uniform(-np.pi, np.pi, (K, D))
-            got, want = arc_entry(rel, radius, theta0, poly), _arc_entry_plain(rel, radius, theta0, poly)
-            assert _same(got, want)
-            crossed += int(np.isfinite(want).sum())
-    assert 0 < crossed < 3 * 3 * K * D  # some cases cross, some do not
+        for px, py in ((rng.uniform(20, 80, (K, D)), rng.uniform(-30, 30, (K, D))), (37.5, 0.0)):
+            rel = _relative(px, py, poly, cy)
+            bare = _relative(px, py, poly, cy, directions=False)
+            assert bare[3] is None and all(_same(a, b) for a, b in zip(bare[:3], rel[:3]))
+            for radius in (15.0, 40.0, rng.uniform(5, 90, (K, D))):
+                for theta0 in (rng.uniform(-np.pi, np.pi, (K, D)), float(rng.uniform(-np.pi, np.pi))):
+                    want = _arc_entry_plain(rel, radius, theta0, poly)
+                    assert _same(arc_entry(rel, radius, theta0, poly), want)
+                    assert _same(arc_entry(bare, radius, theta0, poly), want)
+                    crossed += int(np.isfinite(want).sum())
+                    total += want.size
+    assert 0 < crossed < total  # some cases cross, some do not
 
 
 def test_cases_without_lever_ratios_are_the_same_cases():

@@ -111,11 +111,12 @@ class Polys:
                      self.uy[:, rows], self.length[:, rows])
 
 
-def _relative(px, py, poly: Polys, cy):
-    """Vertex offsets from the pivots, their distances and directions (arrays (M, K, D))."""
+def _relative(px, py, poly: Polys, cy, *, directions: bool = True):
+    """Vertex offsets from the pivots, their distances and directions (arrays (M, K, D); the
+    directions None without ``directions``)."""
     dx = poly.vx - px
     dy = poly.vy + (cy - py)
-    return dx, dy, np.hypot(dx, dy), np.arctan2(dy, dx)
+    return dx, dy, np.hypot(dx, dy), np.arctan2(dy, dx) if directions else None
 
 
 def _vertex_sum(a):
@@ -173,23 +174,29 @@ def ray_touch(rel, theta0, poly: Polys):
 
 def arc_entry(rel, radius, theta0, poly: Polys):
     """First CCW rotation (rad, from theta0, inf if none) at which the point
-    pivot + radius * (cos, sin)(theta) enters the polygons (rel: :func:`_relative`; theta0 in
-    [-pi, pi], as every caller's start angle is).
+    pivot + radius * (cos, sin)(theta) enters the polygons (rel: :func:`_relative`, its
+    directions may be None: computed here where needed; theta0 in [-pi, pi], as every caller's
+    start angle is).
 
     Candidates are the circle's crossings with every vertex disc and every offset edge; each is a
     point of the set, and the first boundary crossing is among them, so their minimum is exact.
+    A circle crosses a few of a polygon's discs and edges, so each candidate's angle is computed
+    only at the (vertex, case) elements that hold one, gathered into short arrays: numpy's
+    elementwise functions give an element the same value whatever the array's layout, and a
+    minimum is the same in any order, so the result is the full formula's, bit for bit.
     """
     dx, dy, dist, alpha = rel
     r = poly.rho
     # Vertex discs: the circles cross where |kappa| <= 1 (kappa is the cosine at the pivot).
     kappa = (radius * radius + dist * dist - r * r) / (2.0 * radius * dist)
-    cos = np.clip(kappa, -1.0, 1.0)
-    # The arc cosines and arc tangents only where a crossing exists (numpy's elementwise
-    # functions give an element the same value with or without a mask: the same numbers as
-    # computing every element and discarding the rest, at a fraction of the cost).
-    crosses = cos == kappa
-    rot = np.where(crosses, _mod2pi(alpha - _masked(np.arccos, crosses, cos) - theta0), np.inf)
-    best = rot.min(axis=0)
+    shape = kappa.shape
+    best = np.full(shape[1:], np.inf)
+    flat = best.reshape(-1)
+    theta0 = np.broadcast_to(theta0, shape[1:])
+    at = _Gather(shape)
+    idx = np.nonzero(np.abs(kappa) <= 1.0)
+    a = at(alpha, idx) if alpha is not None else np.arctan2(at(dy, idx), at(dx, idx))
+    np.minimum.at(flat, at.case(idx), _mod2pi(a - np.arccos(kappa[idx]) - theta0[idx[1:]]))
     if len(dist) < 2:
         return best
     ux, uy, length = poly.ux, poly.uy, poly.length
@@ -203,17 +210,27 @@ def arc_entry(rel, radius, theta0, poly: Polys):
     good = disc >= 0
     for s in (-b - root, -b + root):
         # theta - theta0 lies in [-2 pi, 2 pi) (theta0 in [-pi, pi]): folding is one conditional add.
-        on = good & (s >= 0) & (s <= length)
-        rot = _masked(np.arctan2, on, qy + s * uy, qx + s * ux) - theta0
-        rot = np.where(on, np.where(rot < 0, rot + TWO_PI, rot), np.inf)
-        np.minimum(best, rot.min(axis=0), out=best)
+        idx = np.nonzero(good & (s >= 0) & (s <= length))
+        son = at(s, idx)
+        rot = np.arctan2(at(qy, idx) + son * at(uy, idx), at(qx, idx) + son * at(ux, idx)) - theta0[idx[1:]]
+        np.minimum.at(flat, at.case(idx), np.where(rot < 0, rot + TWO_PI, rot))
     return best
 
 
-def _masked(fn, mask, *args) -> np.ndarray:
-    """fn(*args) where ``mask``, 0 elsewhere (not computed there)."""
-    out = np.zeros(np.broadcast_shapes(np.shape(mask), *(np.shape(a) for a in args)))
-    return fn(*args, out=out, where=mask)
+class _Gather:
+    """Elements of arrays broadcast to one (vertex, case...) shape at np.nonzero indices, and
+    those elements' flat case index (over the shape's case axes)."""
+
+    def __init__(self, shape):
+        self.shape = shape
+
+    def __call__(self, a, idx):
+        return np.broadcast_to(a, self.shape)[idx]
+
+    def case(self, idx):
+        if len(idx) < 2:
+            return np.zeros(len(idx[0]), dtype=np.intp)
+        return np.ravel_multi_index(idx[1:], self.shape[1:])
 
 
 def segment_touch(px, py, length, theta0, poly: Polys, cy):
@@ -228,7 +245,7 @@ def segment_touch(px, py, length, theta0, poly: Polys, cy):
 
 def point_arc_entry(px, py, radius, theta0, poly: Polys, cy):
     """:func:`arc_entry` for a pivot (px, py) and polygons centred at (0, cy)."""
-    return arc_entry(_relative(px, py, poly, cy), radius, theta0, poly)
+    return arc_entry(_relative(px, py, poly, cy, directions=False), radius, theta0, poly)
 
 
 def _linear_range(f0, k, lo, hi):
