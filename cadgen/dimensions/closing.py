@@ -192,11 +192,10 @@ def arc_entry(rel, radius, theta0, poly: Polys):
     shape = kappa.shape
     best = np.full(shape[1:], np.inf)
     flat = best.reshape(-1)
-    theta0 = np.broadcast_to(theta0, shape[1:])
-    at = _Gather(shape)
-    idx = np.nonzero(np.abs(kappa) <= 1.0)
-    a = at(alpha, idx) if alpha is not None else np.arctan2(at(dy, idx), at(dx, idx))
-    np.minimum.at(flat, at.case(idx), _mod2pi(a - np.arccos(kappa[idx]) - theta0[idx[1:]]))
+    theta0 = np.broadcast_to(theta0, shape[1:]).reshape(-1)
+    at = _Gather(np.abs(kappa) <= 1.0)
+    a = at(alpha) if alpha is not None else np.arctan2(at(dy), at(dx))
+    np.minimum.at(flat, at.case, _mod2pi(a - np.arccos(at(kappa)) - theta0[at.case]))
     if len(dist) < 2:
         return best
     ux, uy, length = poly.ux, poly.uy, poly.length
@@ -210,27 +209,30 @@ def arc_entry(rel, radius, theta0, poly: Polys):
     good = disc >= 0
     for s in (-b - root, -b + root):
         # theta - theta0 lies in [-2 pi, 2 pi) (theta0 in [-pi, pi]): folding is one conditional add.
-        idx = np.nonzero(good & (s >= 0) & (s <= length))
-        son = at(s, idx)
-        rot = np.arctan2(at(qy, idx) + son * at(uy, idx), at(qx, idx) + son * at(ux, idx)) - theta0[idx[1:]]
-        np.minimum.at(flat, at.case(idx), np.where(rot < 0, rot + TWO_PI, rot))
+        at = _Gather(np.broadcast_to(good & (s >= 0) & (s <= length), shape))
+        son = at(s)
+        rot = np.arctan2(at(qy) + son * at(uy), at(qx) + son * at(ux)) - theta0[at.case]
+        np.minimum.at(flat, at.case, np.where(rot < 0, rot + TWO_PI, rot))
     return best
 
 
 class _Gather:
-    """Elements of arrays broadcast to one (vertex, case...) shape at np.nonzero indices, and
-    those elements' flat case index (over the shape's case axes)."""
+    """The elements where ``mask`` (vertices first, then the cases' axes) holds, gathered from
+    arrays that broadcast to its shape; ``case``: each element's flat case index."""
 
-    def __init__(self, shape):
-        self.shape = shape
+    def __init__(self, mask):
+        self.shape = mask.shape
+        self.flat = np.flatnonzero(mask)
+        n_cases = math.prod(mask.shape[1:])
+        self.case = self.flat % max(n_cases, 1)
+        self._index = None
 
-    def __call__(self, a, idx):
-        return np.broadcast_to(a, self.shape)[idx]
-
-    def case(self, idx):
-        if len(idx) < 2:
-            return np.zeros(len(idx[0]), dtype=np.intp)
-        return np.ravel_multi_index(idx[1:], self.shape[1:])
+    def __call__(self, a):
+        if np.shape(a) == self.shape and a.flags.c_contiguous:
+            return a.reshape(-1)[self.flat]
+        if self._index is None:
+            self._index = np.unravel_index(self.flat, self.shape)
+        return np.broadcast_to(a, self.shape)[self._index]
 
 
 def segment_touch(px, py, length, theta0, poly: Polys, cy):
