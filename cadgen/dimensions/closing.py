@@ -172,6 +172,11 @@ def ray_touch(rel, theta0, poly: Polys):
     return rotation, tangent, already
 
 
+#: Polygons with at least this many vertices take :func:`_arc_entry_gathered`; fewer, where a
+#: good share of the (vertex, case) elements cross, :func:`_arc_entry_masked`.
+GATHER_MIN_VERTICES = 12
+
+
 def arc_entry(rel, radius, theta0, poly: Polys):
     """First CCW rotation (rad, from theta0, inf if none) at which the point
     pivot + radius * (cos, sin)(theta) enters the polygons (rel: :func:`_relative`, its
@@ -180,11 +185,58 @@ def arc_entry(rel, radius, theta0, poly: Polys):
 
     Candidates are the circle's crossings with every vertex disc and every offset edge; each is a
     point of the set, and the first boundary crossing is among them, so their minimum is exact.
-    A circle crosses a few of a polygon's discs and edges, so each candidate's angle is computed
-    only at the (vertex, case) elements that hold one, gathered into short arrays: numpy's
-    elementwise functions give an element the same value whatever the array's layout, and a
-    minimum is the same in any order, so the result is the full formula's, bit for bit.
+    The arc cosines and arc tangents are computed only where a crossing exists: numpy's
+    elementwise functions give an element the same value with or without a mask and whatever
+    the array's layout, and a minimum is the same in any order, so both ways below give the
+    full formula's numbers bit for bit.
     """
+    if len(rel[2]) >= GATHER_MIN_VERTICES:
+        return _arc_entry_gathered(rel, radius, theta0, poly)
+    return _arc_entry_masked(rel, radius, theta0, poly)
+
+
+def _arc_entry_masked(rel, radius, theta0, poly: Polys):
+    """:func:`arc_entry` over whole (vertex, case) arrays, the functions masked."""
+    dx, dy, dist, alpha = rel
+    r = poly.rho
+    # Vertex discs: the circles cross where |kappa| <= 1 (kappa is the cosine at the pivot).
+    kappa = (radius * radius + dist * dist - r * r) / (2.0 * radius * dist)
+    cos = np.clip(kappa, -1.0, 1.0)
+    crosses = cos == kappa
+    if alpha is None:
+        alpha = _masked(np.arctan2, crosses, dy, dx)
+    rot = np.where(crosses, _mod2pi(alpha - _masked(np.arccos, crosses, cos) - theta0), np.inf)
+    best = rot.min(axis=0)
+    if len(dist) < 2:
+        return best
+    ux, uy, length = poly.ux, poly.uy, poly.length
+    # Offset edge: shifted by rho along the outward normal (uy, -ux) of a CCW polygon; the
+    # circle meets its line at distances s along it.
+    qx = dx + r * uy
+    qy = dy - r * ux
+    b = ux * qx + uy * qy
+    disc = b * b - (qx * qx + qy * qy - radius * radius)
+    root = np.sqrt(np.maximum(disc, 0.0))
+    good = disc >= 0
+    for s in (-b - root, -b + root):
+        # theta - theta0 lies in [-2 pi, 2 pi) (theta0 in [-pi, pi]): folding is one conditional add.
+        on = good & (s >= 0) & (s <= length)
+        rot = _masked(np.arctan2, on, qy + s * uy, qx + s * ux) - theta0
+        rot = np.where(on, np.where(rot < 0, rot + TWO_PI, rot), np.inf)
+        np.minimum(best, rot.min(axis=0), out=best)
+    return best
+
+
+def _masked(fn, mask, *args) -> np.ndarray:
+    """fn(*args) where ``mask``, 0 elsewhere (not computed there)."""
+    out = np.zeros(np.broadcast_shapes(np.shape(mask), *(np.shape(a) for a in args)))
+    return fn(*args, out=out, where=mask)
+
+
+def _arc_entry_gathered(rel, radius, theta0, poly: Polys):
+    """:func:`arc_entry` for polygons of many vertices: a circle crosses a few of their discs and
+    edges, so each candidate's angle is computed only at the (vertex, case) elements that hold
+    one, gathered into short arrays, and the minimum taken with np.minimum.at."""
     dx, dy, dist, alpha = rel
     r = poly.rho
     # Vertex discs: the circles cross where |kappa| <= 1 (kappa is the cosine at the pivot).
