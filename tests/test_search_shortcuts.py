@@ -11,7 +11,8 @@ from pathlib import Path
 import numpy as np
 
 from cadgen.design import load_design
-from cadgen.dimensions.closing import TWO_PI, Polys, _mod2pi, _relative, arc_entry
+from cadgen.dimensions.closing import (TWO_PI, Polys, _capsule_on_axis, _capsules_on_axis, _mod2pi, _relative,
+                                      arc_entry)
 from cadgen.dimensions.coverage import open_theta1, prepare, simulate_entries
 from cadgen.dimensions.objects import paper_object_space
 from cadgen.kinetics.cost import CostConfig, _unit, closing_force_window, cone, cost_constants, cost_terms, design_lengths
@@ -77,6 +78,30 @@ def test_arc_entry_with_masks_equals_the_plain_formula():
                     crossed += int(np.isfinite(want).sum())
                     total += want.size
     assert 0 < crossed < total  # some cases cross, some do not
+
+
+def test_capsules_near_the_axis_equal_every_capsule():
+    """Capsules far from x = 0, crossing it, touching it within rounding (end discs and segments
+    at exactly their radius, vertical and horizontal segments), zero-length segments."""
+    rng = np.random.default_rng(5)
+    n = 4000
+    radius = rng.uniform(0.5, 8, n)
+    ux, uy = rng.uniform(-60, 60, n), rng.uniform(-60, 60, n)
+    wx, wy = ux + rng.uniform(-30, 30, n), uy + rng.uniform(-30, 30, n)
+    edge = rng.integers(0, 6, n)
+    side = rng.choice([-1.0, 1.0], n)
+    nudge = rng.choice([-1e-9, 0.0, 1e-9, 1e-4, 2e-3], n)
+    ux = np.where(edge == 1, side * (radius + nudge), ux)  # an end disc tangent, within rounding
+    wx = np.where(edge == 2, ux, wx)  # vertical
+    wy = np.where(edge == 3, uy, wy)  # horizontal
+    wx, wy = np.where(edge == 4, ux, wx), np.where(edge == 4, uy, wy)  # zero length
+    wx = np.where(edge == 5, side * (radius + nudge), wx)
+    ux = np.where(edge == 5, side * (radius + nudge + rng.uniform(0, 20, n)), ux)
+    args = tuple(a.reshape(40, 100) for a in (ux, uy, wx, wy, radius))
+    got, want = _capsules_on_axis(*args), _capsule_on_axis(*args)
+    assert all(_same(g, w) for g, w in zip(got, want))
+    reached = np.isfinite(want[0])
+    assert 0 < reached.sum() < reached.size
 
 
 def test_cases_without_lever_ratios_are_the_same_cases():

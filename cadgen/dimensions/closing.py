@@ -335,6 +335,26 @@ def _capsule_on_axis(ux, uy, wx, wy, radius):
     return np.where(band, np.minimum(lo, b_lo), lo), np.where(band, np.maximum(hi, b_hi), hi)
 
 
+#: A capsule whose segment keeps this much farther (mm) from the line x = 0 than its radius,
+#: on one side, is left out of :func:`_capsules_on_axis`: far beyond rounding, its interval is
+#: empty.
+AXIS_CLEAR_MM = 1e-3
+
+
+def _capsules_on_axis(ux, uy, wx, wy, radius):
+    """:func:`_capsule_on_axis` of many capsules (arrays of one shape), computed only for those
+    that may reach the line x = 0: a capsule's interval is empty unless a point of its segment
+    comes within its radius of the line, and the others' values (elementwise functions) are
+    the same computed in a shorter array."""
+    lo = np.full(np.shape(ux), np.inf)
+    hi = np.full(np.shape(ux), -np.inf)
+    clear = radius + AXIS_CLEAR_MM
+    near = np.flatnonzero(~((np.minimum(ux, wx) > clear) | (np.maximum(ux, wx) < -clear)))
+    got = _capsule_on_axis(*(a.reshape(-1)[near] for a in (ux, uy, wx, wy, radius)))
+    lo.reshape(-1)[near], hi.reshape(-1)[near] = got
+    return lo, hi
+
+
 def bar_overlap_intervals(bars, poly: Polys):
     """[(lo, hi) (K,) mm per bar]: the object centre heights c for which each object, centred at
     (0, c), meets the fixed bar (ax, ay, bx, by, half thickness) (empty: lo = inf, hi = -inf).
@@ -360,7 +380,7 @@ def bar_overlap_intervals(bars, poly: Polys):
     k, n = len(poly.rho), len(bars)
     flat = lambda a: a.reshape(k, -1)  # noqa: E731  (K, bars * families * M): long inner loops
     radius = np.repeat(poly.rho + radius[0, :, 0, 0], u_x.shape[2] * len(poly.vx), axis=1)
-    lo, hi = _capsule_on_axis(flat(u_x), flat(u_y), flat(w_x), flat(w_y), radius)
+    lo, hi = _capsules_on_axis(flat(u_x), flat(u_y), flat(w_x), flat(w_y), radius)
     lo, hi = lo.reshape(k, n, -1).min(axis=2), hi.reshape(k, n, -1).max(axis=2)
     return [(lo[:, i], hi[:, i]) for i in range(n)]
 
