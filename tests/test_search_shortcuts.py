@@ -70,7 +70,10 @@ def test_arc_entry_with_masks_equals_the_plain_formula():
             rel = _relative(px, py, poly, cy)
             bare = _relative(px, py, poly, cy, directions=False)
             assert bare[3] is None and all(_same(a, b) for a, b in zip(bare[:3], rel[:3]))
-            for radius in (15.0, 40.0, rng.uniform(5, 90, (K, D))):
+            # Radii at random, and tangent to a vertex disc from inside and outside (the
+            # gathered path's reach test at its edge).
+            tangent = (np.abs(rel[2][0] - poly.rho), rel[2][m // 2] + poly.rho)
+            for radius in (15.0, 40.0, rng.uniform(5, 90, (K, D))) + tangent:
                 for theta0 in (rng.uniform(-np.pi, np.pi, (K, D)), float(rng.uniform(-np.pi, np.pi))):
                     want = _arc_entry_plain(rel, radius, theta0, poly)
                     assert _same(arc_entry(rel, radius, theta0, poly), want)

@@ -233,38 +233,53 @@ def _masked(fn, mask, *args) -> np.ndarray:
     return fn(*args, out=out, where=mask)
 
 
+#: Margin (mm) of :func:`_arc_entry_gathered`'s reach test, far beyond rounding.
+ARC_CLEAR_MM = 1e-4
+
+
 def _arc_entry_gathered(rel, radius, theta0, poly: Polys):
     """:func:`arc_entry` for polygons of many vertices: a circle crosses a few of their discs and
-    edges, so each candidate's angle is computed only at the (vertex, case) elements that hold
-    one, gathered into short arrays, and the minimum taken with np.minimum.at."""
+    edges, so the formula runs only on the (vertex, case) elements whose edge the circle can
+    reach, gathered into short arrays, and the minimum is taken with np.minimum.at.
+
+    Every point of edge i's offset segment lies within its half length of an end vertex, so
+    its distance from the pivot is between min(d_i, d_i+1) - length / 2 - rho and
+    max(d_i, d_i+1) + rho; a crossing of vertex i's disc lies within those bounds as well. The
+    other elements hold no candidate (kept out with a margin of ARC_CLEAR_MM)."""
     dx, dy, dist, alpha = rel
     r = poly.rho
-    # Vertex discs: the circles cross where |kappa| <= 1 (kappa is the cosine at the pivot).
-    kappa = (radius * radius + dist * dist - r * r) / (2.0 * radius * dist)
-    shape = kappa.shape
+    shape = np.broadcast_shapes(np.shape(dist), np.shape(r), np.shape(radius))
     best = np.full(shape[1:], np.inf)
     flat = best.reshape(-1)
     theta0 = np.broadcast_to(theta0, shape[1:]).reshape(-1)
-    at = _Gather(np.abs(kappa) <= 1.0)
-    a = at(alpha) if alpha is not None else np.arctan2(at(dy), at(dx))
-    np.minimum.at(flat, at.case, _mod2pi(a - np.arccos(at(kappa)) - theta0[at.case]))
-    if len(dist) < 2:
-        return best
     ux, uy, length = poly.ux, poly.uy, poly.length
+    ahead = np.roll(dist, -1, axis=0)
+    near = ((np.minimum(dist, ahead) - (0.5 * np.maximum(length, 0.0) + r) <= radius + ARC_CLEAR_MM)
+            & (np.maximum(dist, ahead) + r >= radius - ARC_CLEAR_MM))
+    at = _Gather(np.broadcast_to(near, shape))
+    case, theta0 = at.case, theta0[at.case]
+    dx, dy, dist, r = at(dx), at(dy), at(dist), at(r)
+    radius = at(radius) if np.ndim(radius) else radius
+    # Vertex discs: the circles cross where |kappa| <= 1 (kappa is the cosine at the pivot).
+    kappa = (radius * radius + dist * dist - r * r) / (2.0 * radius * dist)
+    on = np.flatnonzero(np.abs(kappa) <= 1.0)
+    a = at(alpha)[on] if alpha is not None else np.arctan2(dy[on], dx[on])
+    np.minimum.at(flat, case[on], _mod2pi(a - np.arccos(kappa[on]) - theta0[on]))
+    ux, uy, length = at(ux), at(uy), at(length)
     # Offset edge: shifted by rho along the outward normal (uy, -ux) of a CCW polygon; the
     # circle meets its line at distances s along it.
     qx = dx + r * uy
     qy = dy - r * ux
     b = ux * qx + uy * qy
-    disc = b * b - (qx * qx + qy * qy - radius * radius)
+    disc = b * b - (qx * qx + qy * qy - (radius * radius))
     root = np.sqrt(np.maximum(disc, 0.0))
     good = disc >= 0
     for s in (-b - root, -b + root):
         # theta - theta0 lies in [-2 pi, 2 pi) (theta0 in [-pi, pi]): folding is one conditional add.
-        at = _Gather(np.broadcast_to(good & (s >= 0) & (s <= length), shape))
-        son = at(s)
-        rot = np.arctan2(at(qy) + son * at(uy), at(qx) + son * at(ux)) - theta0[at.case]
-        np.minimum.at(flat, at.case, np.where(rot < 0, rot + TWO_PI, rot))
+        on = np.flatnonzero(good & (s >= 0) & (s <= length))
+        son = s[on]
+        rot = np.arctan2(qy[on] + son * uy[on], qx[on] + son * ux[on]) - theta0[on]
+        np.minimum.at(flat, case[on], np.where(rot < 0, rot + TWO_PI, rot))
     return best
 
 
