@@ -111,11 +111,12 @@ class Polys:
                      self.uy[:, rows], self.length[:, rows])
 
 
-def _relative(px, py, poly: Polys, cy):
-    """Vertex offsets from the pivots, their distances and directions (arrays (M, K, D))."""
+def _relative(px, py, poly: Polys, cy, *, directions: bool = True):
+    """Vertex offsets from the pivots, their distances and directions (arrays (M, K, D); the
+    directions None without ``directions``)."""
     dx = poly.vx - px
     dy = poly.vy + (cy - py)
-    return dx, dy, np.hypot(dx, dy), np.arctan2(dy, dx)
+    return dx, dy, np.hypot(dx, dy), np.arctan2(dy, dx) if directions else None
 
 
 def _vertex_sum(a):
@@ -171,23 +172,39 @@ def ray_touch(rel, theta0, poly: Polys):
     return rotation, tangent, already
 
 
+#: Polygons with at least this many vertices take :func:`_arc_entry_gathered`; fewer, where a
+#: good share of the (vertex, case) elements cross, :func:`_arc_entry_masked`.
+GATHER_MIN_VERTICES = 12
+
+
 def arc_entry(rel, radius, theta0, poly: Polys):
     """First CCW rotation (rad, from theta0, inf if none) at which the point
-    pivot + radius * (cos, sin)(theta) enters the polygons (rel: :func:`_relative`; theta0 in
-    [-pi, pi], as every caller's start angle is).
+    pivot + radius * (cos, sin)(theta) enters the polygons (rel: :func:`_relative`, its
+    directions may be None: computed here where needed; theta0 in [-pi, pi], as every caller's
+    start angle is).
 
     Candidates are the circle's crossings with every vertex disc and every offset edge; each is a
     point of the set, and the first boundary crossing is among them, so their minimum is exact.
+    The arc cosines and arc tangents are computed only where a crossing exists: numpy's
+    elementwise functions give an element the same value with or without a mask and whatever
+    the array's layout, and a minimum is the same in any order, so both ways below give the
+    full formula's numbers bit for bit.
     """
+    if len(rel[2]) >= GATHER_MIN_VERTICES:
+        return _arc_entry_gathered(rel, radius, theta0, poly)
+    return _arc_entry_masked(rel, radius, theta0, poly)
+
+
+def _arc_entry_masked(rel, radius, theta0, poly: Polys):
+    """:func:`arc_entry` over whole (vertex, case) arrays, the functions masked."""
     dx, dy, dist, alpha = rel
     r = poly.rho
     # Vertex discs: the circles cross where |kappa| <= 1 (kappa is the cosine at the pivot).
     kappa = (radius * radius + dist * dist - r * r) / (2.0 * radius * dist)
     cos = np.clip(kappa, -1.0, 1.0)
-    # The arc cosines and arc tangents only where a crossing exists (numpy's elementwise
-    # functions give an element the same value with or without a mask: the same numbers as
-    # computing every element and discarding the rest, at a fraction of the cost).
     crosses = cos == kappa
+    if alpha is None:
+        alpha = _masked(np.arctan2, crosses, dy, dx)
     rot = np.where(crosses, _mod2pi(alpha - _masked(np.arccos, crosses, cos) - theta0), np.inf)
     best = rot.min(axis=0)
     if len(dist) < 2:
@@ -216,6 +233,75 @@ def _masked(fn, mask, *args) -> np.ndarray:
     return fn(*args, out=out, where=mask)
 
 
+#: Margin (mm) of :func:`_arc_entry_gathered`'s reach test, far beyond rounding.
+ARC_CLEAR_MM = 1e-4
+
+
+def _arc_entry_gathered(rel, radius, theta0, poly: Polys):
+    """:func:`arc_entry` for polygons of many vertices: a circle crosses a few of their discs and
+    edges, so the formula runs only on the (vertex, case) elements whose edge the circle can
+    reach, gathered into short arrays, and the minimum is taken with np.minimum.at.
+
+    Every point of edge i's offset segment lies within its half length of an end vertex, so
+    its distance from the pivot is between min(d_i, d_i+1) - length / 2 - rho and
+    max(d_i, d_i+1) + rho; a crossing of vertex i's disc lies within those bounds as well. The
+    other elements hold no candidate (kept out with a margin of ARC_CLEAR_MM)."""
+    dx, dy, dist, alpha = rel
+    r = poly.rho
+    shape = np.broadcast_shapes(np.shape(dist), np.shape(r), np.shape(radius))
+    best = np.full(shape[1:], np.inf)
+    flat = best.reshape(-1)
+    theta0 = np.broadcast_to(theta0, shape[1:]).reshape(-1)
+    ux, uy, length = poly.ux, poly.uy, poly.length
+    ahead = np.roll(dist, -1, axis=0)
+    near = ((np.minimum(dist, ahead) - (0.5 * np.maximum(length, 0.0) + r) <= radius + ARC_CLEAR_MM)
+            & (np.maximum(dist, ahead) + r >= radius - ARC_CLEAR_MM))
+    at = _Gather(np.broadcast_to(near, shape))
+    case, theta0 = at.case, theta0[at.case]
+    dx, dy, dist, r = at(dx), at(dy), at(dist), at(r)
+    radius = at(radius) if np.ndim(radius) else radius
+    # Vertex discs: the circles cross where |kappa| <= 1 (kappa is the cosine at the pivot).
+    kappa = (radius * radius + dist * dist - r * r) / (2.0 * radius * dist)
+    on = np.flatnonzero(np.abs(kappa) <= 1.0)
+    a = at(alpha)[on] if alpha is not None else np.arctan2(dy[on], dx[on])
+    np.minimum.at(flat, case[on], _mod2pi(a - np.arccos(kappa[on]) - theta0[on]))
+    ux, uy, length = at(ux), at(uy), at(length)
+    # Offset edge: shifted by rho along the outward normal (uy, -ux) of a CCW polygon; the
+    # circle meets its line at distances s along it.
+    qx = dx + r * uy
+    qy = dy - r * ux
+    b = ux * qx + uy * qy
+    disc = b * b - (qx * qx + qy * qy - (radius * radius))
+    root = np.sqrt(np.maximum(disc, 0.0))
+    good = disc >= 0
+    for s in (-b - root, -b + root):
+        # theta - theta0 lies in [-2 pi, 2 pi) (theta0 in [-pi, pi]): folding is one conditional add.
+        on = np.flatnonzero(good & (s >= 0) & (s <= length))
+        son = s[on]
+        rot = np.arctan2(qy[on] + son * uy[on], qx[on] + son * ux[on]) - theta0[on]
+        np.minimum.at(flat, case[on], np.where(rot < 0, rot + TWO_PI, rot))
+    return best
+
+
+class _Gather:
+    """The elements where ``mask`` (vertices first, then the cases' axes) holds, gathered from
+    arrays that broadcast to its shape; ``case``: each element's flat case index."""
+
+    def __init__(self, mask):
+        self.shape = mask.shape
+        self.flat = np.flatnonzero(mask)
+        n_cases = math.prod(mask.shape[1:])
+        self.case = self.flat % max(n_cases, 1)
+        self._index = None
+
+    def __call__(self, a):
+        if np.shape(a) == self.shape and a.flags.c_contiguous:
+            return a.reshape(-1)[self.flat]
+        if self._index is None:
+            self._index = np.unravel_index(self.flat, self.shape)
+        return np.broadcast_to(a, self.shape)[self._index]
+
+
 def segment_touch(px, py, length, theta0, poly: Polys, cy):
     """First CCW rotation (rad, inf if none) at which a segment of the given length rotating
     about (px, py) (scalars or arrays (K, D)) from angle theta0 (in [-pi, pi]) touches polygons
@@ -228,7 +314,7 @@ def segment_touch(px, py, length, theta0, poly: Polys, cy):
 
 def point_arc_entry(px, py, radius, theta0, poly: Polys, cy):
     """:func:`arc_entry` for a pivot (px, py) and polygons centred at (0, cy)."""
-    return arc_entry(_relative(px, py, poly, cy), radius, theta0, poly)
+    return arc_entry(_relative(px, py, poly, cy, directions=False), radius, theta0, poly)
 
 
 def _linear_range(f0, k, lo, hi):
@@ -264,6 +350,26 @@ def _capsule_on_axis(ux, uy, wx, wy, radius):
     return np.where(band, np.minimum(lo, b_lo), lo), np.where(band, np.maximum(hi, b_hi), hi)
 
 
+#: A capsule whose segment keeps this much farther (mm) from the line x = 0 than its radius,
+#: on one side, is left out of :func:`_capsules_on_axis`: far beyond rounding, its interval is
+#: empty.
+AXIS_CLEAR_MM = 1e-3
+
+
+def _capsules_on_axis(ux, uy, wx, wy, radius):
+    """:func:`_capsule_on_axis` of many capsules (arrays of one shape), computed only for those
+    that may reach the line x = 0: a capsule's interval is empty unless a point of its segment
+    comes within its radius of the line, and the others' values (elementwise functions) are
+    the same computed in a shorter array."""
+    lo = np.full(np.shape(ux), np.inf)
+    hi = np.full(np.shape(ux), -np.inf)
+    clear = radius + AXIS_CLEAR_MM
+    near = np.flatnonzero(~((np.minimum(ux, wx) > clear) | (np.maximum(ux, wx) < -clear)))
+    got = _capsule_on_axis(*(a.reshape(-1)[near] for a in (ux, uy, wx, wy, radius)))
+    lo.reshape(-1)[near], hi.reshape(-1)[near] = got
+    return lo, hi
+
+
 def bar_overlap_intervals(bars, poly: Polys):
     """[(lo, hi) (K,) mm per bar]: the object centre heights c for which each object, centred at
     (0, c), meets the fixed bar (ax, ay, bx, by, half thickness) (empty: lo = inf, hi = -inf).
@@ -289,7 +395,7 @@ def bar_overlap_intervals(bars, poly: Polys):
     k, n = len(poly.rho), len(bars)
     flat = lambda a: a.reshape(k, -1)  # noqa: E731  (K, bars * families * M): long inner loops
     radius = np.repeat(poly.rho + radius[0, :, 0, 0], u_x.shape[2] * len(poly.vx), axis=1)
-    lo, hi = _capsule_on_axis(flat(u_x), flat(u_y), flat(w_x), flat(w_y), radius)
+    lo, hi = _capsules_on_axis(flat(u_x), flat(u_y), flat(w_x), flat(w_y), radius)
     lo, hi = lo.reshape(k, n, -1).min(axis=2), hi.reshape(k, n, -1).max(axis=2)
     return [(lo[:, i], hi[:, i]) for i in range(n)]
 
