@@ -257,25 +257,3 @@ def test_renders_are_drawn_with_depth_or_fall_back_with_one_line(tmp_path):
     for name in names:
         img = matplotlib.image.imread(tmp_path / "render" / name)
         assert img.shape[0] > 100 and img[..., :3].std() > 0.02, name  # not a blank frame
-
-
-def test_pictures_sharing_one_gl_context_are_the_renderers_pictures(tmp_path):
-    """Within gl_session the pictures (here of three different models, one after the other on
-    one context) come out byte for byte as mujoco.Renderer draws them, each on its own context."""
-    from cadgen.simexport.render import gl_session, mujoco_shots, try_shot
-
-    design = load_design(TEMPLATES / "default.toml")
-    export_folder(design, tmp_path / "sim")
-    xml = tmp_path / "sim" / "gripper.xml"
-    alone, shared = tmp_path / "alone", tmp_path / "shared"
-    alone.mkdir()
-    shared.mkdir()
-    picks = (0, 2, 3)  # assembly_open, palm, proximal_link
-    names = [try_shot(mujoco_shots(design, xml, alone)[i]) for i in picks]
-    if None in names:
-        pytest.skip("no OpenGL context can be made here (render_all's matplotlib case)")
-    with gl_session():
-        shots = mujoco_shots(design, xml, shared)
-        assert [shots[i]() for i in picks] == names
-    for name in names:
-        assert (shared / name).read_bytes() == (alone / name).read_bytes(), name

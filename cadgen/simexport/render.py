@@ -10,13 +10,11 @@ libosmesa6 with MUJOCO_GL=osmesa.
 from __future__ import annotations
 
 import math
-from contextlib import contextmanager
 from functools import partial
 from pathlib import Path
-from typing import Callable, Iterator
+from typing import Callable
 
 import mujoco
-import mujoco.gl_context
 import numpy as np
 
 from .. import figures, memory
@@ -52,46 +50,6 @@ def forked_renders_safe() -> bool:
     return not _GL_HERE
 
 
-_SESSIONS: list[list] = []  # open gl_session blocks, innermost last: each holds its context once made
-
-
-@contextmanager
-def gl_session() -> Iterator[None]:
-    """Within the block, this process's pictures share one OpenGL context, made at the first
-    picture and freed at the end, each picture with its own MjrContext (the model's meshes and
-    textures) on it. A context per picture, as mujoco.Renderer makes, costs ~0.1 s of CPU more
-    per picture: the software rasterizer compiles its shaders again for every new context. The
-    pixels are the same."""
-    holder: list = []
-    _SESSIONS.append(holder)
-    try:
-        yield
-    finally:
-        _SESSIONS.pop()
-        for ctx in holder:
-            ctx.free()
-
-
-def _session_pixels(holder: list, model: mujoco.MjModel, data: mujoco.MjData, cam) -> np.ndarray:
-    """What ``mujoco.Renderer(model, HEIGHT_PX, WIDTH_PX)`` renders of ``data`` from ``cam``
-    (the same calls, in the same order), on the session's context."""
-    if not holder:
-        holder.append(mujoco.gl_context.GLContext(WIDTH_PX, HEIGHT_PX))
-    holder[0].make_current()
-    mjr = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150.value)
-    try:
-        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN.value, mjr)
-        scene = mujoco.MjvScene(model, maxgeom=10000)
-        mujoco.mjv_updateScene(model, data, mujoco.MjvOption(), None, cam, mujoco.mjtCatBit.mjCAT_ALL.value, scene)
-        rect = mujoco.MjrRect(0, 0, WIDTH_PX, HEIGHT_PX)
-        mujoco.mjr_render(rect, scene, mjr)
-        pixels = np.empty((HEIGHT_PX, WIDTH_PX, 3), dtype=np.uint8)
-        mujoco.mjr_readPixels(pixels, None, rect, mjr)
-    finally:
-        mjr.free()
-    return np.flipud(pixels)
-
-
 def _render(model: mujoco.MjModel, data: mujoco.MjData, path: Path, *, lookat, distance: float,
             azimuth: float, elevation: float) -> None:
     _GL_HERE.append(True)
@@ -99,16 +57,12 @@ def _render(model: mujoco.MjModel, data: mujoco.MjData, path: Path, *, lookat, d
     cam.type = mujoco.mjtCamera.mjCAMERA_FREE
     cam.lookat[:] = lookat
     cam.distance, cam.azimuth, cam.elevation = distance, azimuth, elevation
-    if _SESSIONS and getattr(mujoco.gl_context, "GLContext", None) is not None:
-        pixels = _session_pixels(_SESSIONS[-1], model, data, cam)
-    else:
-        with mujoco.Renderer(model, HEIGHT_PX, WIDTH_PX) as r:
-            r.update_scene(data, camera=cam)
-            pixels = r.render()
-    # The pixels as they are (RGB; plt.imsave made them RGBA), encoded at the figures' zlib
-    # level: the same picture at half the encoding time.
-    figures.write_png(pixels, path)
-    memory.release()  # the MjrContext's buffers (~40 MB) before the next picture's
+    with mujoco.Renderer(model, HEIGHT_PX, WIDTH_PX) as r:
+        r.update_scene(data, camera=cam)
+        # The pixels as they are (RGB; plt.imsave made them RGBA), encoded at the figures' zlib
+        # level: the same picture at half the encoding time.
+        figures.write_png(r.render(), path)
+    memory.release()  # the GL context's buffers (~40 MB) before the next picture's
 
 
 def _pose(model: mujoco.MjModel, data: mujoco.MjData, theta) -> None:
@@ -170,8 +124,7 @@ def mujoco_renders(design: Design, xml: Path, out: Path, grasp: tuple[str, tuple
     shots = mujoco_shots(design, xml, out)
     if grasp is not None:
         shots.insert(2, grasp_shot(design, xml, out, grasp))
-    with gl_session():
-        return [shot() for shot in shots]
+    return [shot() for shot in shots]
 
 
 NO_GL_ERRORS = (mujoco.FatalError, RuntimeError, AttributeError, ImportError)

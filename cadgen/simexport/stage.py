@@ -9,7 +9,7 @@ from pathlib import Path
 
 from ..design import Design
 from ..parallel import run_jobs
-from .render import forked_renders_safe, gl_session, grasp_shot, mujoco_shots, render_all, try_shot
+from .render import forked_renders_safe, grasp_shot, mujoco_shots, render_all, try_shot
 from .verify import verify_jobs, verify_result, write_verify_json
 
 RENDER_DIR = "render/mujoco"
@@ -64,9 +64,8 @@ def _pictures(design: Design, xml: Path, renders: Path, grasp_run) -> tuple:
     (the ramp's figures, the pictures' names in render order, None where one could not be
     drawn)."""
     grasp = None if grasp_run is None else grasp_run()
-    with gl_session():  # one OpenGL context for all of them
-        static = [try_shot(shot) for shot in mujoco_shots(design, xml, renders)]
-        pose = _grasp_pose(grasp)
-        if pose is None or None in static:  # no grasp run, or no OpenGL here: render_all takes over
-            return grasp, static
-        return grasp, [*static[:2], try_shot(grasp_shot(design, xml, renders, pose)), *static[2:]]
+    static = [try_shot(shot) for shot in mujoco_shots(design, xml, renders)]
+    pose = _grasp_pose(grasp)
+    if pose is None or None in static:  # no grasp run, or no OpenGL here: render_all takes over
+        return grasp, static
+    return grasp, [*static[:2], try_shot(grasp_shot(design, xml, renders, pose)), *static[2:]]
