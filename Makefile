@@ -75,8 +75,18 @@ test: $(STAMP)
 test-golden: $(STAMP)
 	$(BIN)/python -m pytest -q tests/test_golden.py
 
-bench: $(STAMP)
-	for b in bench/*.py; do $(BIN)/python $$b || exit 1; done
+# Every bench; those that read a finished output get make gripper's (run first; the cache makes
+# a repeat quick), kinetic_eval_cost the stored kinetic result.
+bench: gripper
+	for b in bench/*.py; do \
+	  case $$b in \
+	    bench/asbuilt_check.py) args="out/gripper out/gripper/design.toml";; \
+	    bench/envelop_check.py|bench/envelop_force_check.py|bench/pictures.py) args="out/gripper";; \
+	    bench/kinetic_eval_cost.py) args="tests/data/kinetics-result.toml";; \
+	    *) args="";; \
+	  esac; \
+	  echo "== $$b $$args"; $(BIN)/python $$b $$args || exit 1; \
+	done
 
 # Re-resolve LOCK from pyproject.toml's ranges (runtime, [test] and build-system requires) for
 # every Python from 3.11 on, one version of each package for all of them. Versions already in
