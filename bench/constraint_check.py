@@ -71,7 +71,7 @@ def check(template: Path) -> dict:
     cl = constraint_layout(design, geo)
     rc, L1 = design.mandrels.constraint_r_mm, design.dimensions.proximal_length_mm
     # The line's real ends: the anchor screw's axis and the tie bore's end at the plate's flange.
-    tie = math.sqrt(cl.tine_r_mm ** 2 - rc ** 2)
+    tie = math.sqrt(cl.plate_r_mm ** 2 - rc ** 2)
     outer = dict(ends, palm=tuple(cl.anchor_xy), distal=tuple(np.array(cl.rim(cl.tie_rad)) + cl.tie_dir * tie))
     fixed = cl.anchor_s_mm + tie
     # Side sites between the tangent points (J1 in the palm frame, J2 in the distal frame).
