@@ -57,6 +57,12 @@ DRAWING_NICE = 10
 SIM_OBJECTS = ("circle:60", "circle:70")
 
 
+def _draw_in_background(ctx, jobs) -> None:
+    """Start ``jobs`` (pictures) on a worker at niceness DRAWING_NICE; the pipeline waits for
+    them (ctx.drawing) before a stage that reads them."""
+    ctx.drawing.append(Background(list(jobs), nice=DRAWING_NICE))
+
+
 def _design_from_toml(text: str, where: str) -> Design:
     return design_from_dict(tomllib.loads(text), where)
 
@@ -192,9 +198,8 @@ class DimensionsStage(_DesignStage):
         house = _household()
         # Only the report shows the coverage maps: they are drawn in the background, beside the
         # summaries and the stages after this one (ctx.drawing, joined before the report).
-        ctx.drawing.append(Background([partial(plot_coverage, design, ctx.out / "img" / "coverage.png", house),
-                                       partial(plot_coverage, start, ctx.out / "img" / "coverage-start.png", house)],
-                                      nice=DRAWING_NICE))
+        _draw_in_background(ctx, [partial(plot_coverage, design, ctx.out / "img" / "coverage.png", house),
+                                  partial(plot_coverage, start, ctx.out / "img" / "coverage-start.png", house)])
         coverage_start, coverage = run_jobs([partial(_coverage_summary, start), partial(_coverage_summary, design)])
         names = ("L0", "w0", "L1", "w1", "L2", "w2")
         record = DimensionsResult(
@@ -252,7 +257,7 @@ class SnapStage(_DesignStage):
         # beside the rest of this stage and the build, instead of at the end of the pipeline.
         (ctx.out / "img").mkdir(exist_ok=True)
         figures = design_figure_jobs(design, ctx.out)
-        ctx.drawing.append(Background(list(figures.values()), nice=DRAWING_NICE))
+        _draw_in_background(ctx, figures.values())
         snap_report = {**snap.report, "S_before_rounding": round(float(_terms(snap.after)["S"]), 9)}
         p = design.parts
         window = closing_force_window(design)
@@ -368,7 +373,7 @@ class BuildStage(_NothingToRestore):
         # files (which need no gate result either) are done on the others. The pipeline waits for
         # the pictures (ctx.drawing) only before verify and the report.
         renders = render_jobs(design, assembly, ctx.out)
-        ctx.drawing.append(Background(list(renders.values()), nice=DRAWING_NICE))
+        _draw_in_background(ctx, renders.values())
         checks = Gate(design, assembly)
         printables, *outcomes = run_jobs([partial(write_printables, design, assembly, ctx.out), *checks.jobs])
         summary = write_build_files(design, assembly, ctx.out, checks.summary(outcomes), renders=list(renders),

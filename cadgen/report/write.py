@@ -14,7 +14,6 @@ from pathlib import Path
 from typing import Callable
 
 from .. import atomic
-from ..parallel import run_jobs
 from . import sections as s
 from .actuator import PLOT as ACTUATOR_PLOT, actuator_section
 from .asbuilt import asbuilt_section, printing_section
@@ -70,15 +69,12 @@ def design_figure_jobs(design, out: Path) -> dict[str, Callable[[], None]]:
 
 
 def write_report(ctx) -> list[str]:
-    """Write report.md, report.html, the report's own figures (those of
-    :func:`design_figure_jobs` not drawn yet) and the 3D viewer; return the files (relative to
-    the output folder)."""
+    """Write report.md, report.html and the 3D viewer; return the files (relative to the output
+    folder), with the figures of :func:`design_figure_jobs`, which the snap stage has drawn (a
+    missing one stops the report below, as any missing image does)."""
     design = ctx.designs["snap"]
-    (ctx.out / "img").mkdir(exist_ok=True)
-    figures = design_figure_jobs(design, ctx.out)
-    # The figures are independent of each other: drawn on the workers.
-    run_jobs([job for rel, job in figures.items() if not (ctx.out / rel).is_file()])
-    files = sorted(figures)
+    (ctx.out / "img").mkdir(exist_ok=True)  # the actuator's plot goes there too
+    files = sorted(design_figure_jobs(design, ctx.out))
     glbs = glb_files(ctx.results["build"].files)
     if glbs:
         files += write_viewer(ctx.out, glbs, s.pose_labels(ctx))
